@@ -1,0 +1,138 @@
+"""``robctl``: the command line of drake_robctl.
+
+::
+
+    robctl list                              registered experiments
+    robctl show ID                           parameters (defaults, units), metrics, claims
+    robctl run ID [--set k=v ...] [--out D]  run one experiment into D/ID
+    robctl report [--out D] [--only ID ...]  run everything, write D/index.html
+    robctl diagrams [--out D]                render every block scheme to D/*.svg
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+__all__ = ["main"]
+
+
+def _parse_sets(items: list[str] | None) -> dict[str, str]:
+    out: dict[str, str] = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--set expects key=value, got {item!r}")
+        key, value = item.split("=", 1)
+        out[key.strip()] = value
+    return out
+
+
+def _cmd_list(args) -> int:
+    from .experiments.registry import experiments
+
+    exps = experiments()
+    width = max((len(e.id) for e in exps), default=0)
+    for e in exps:
+        print(f"{e.id:<{width}}  {e.source:<14}  {e.title}")
+    return 0
+
+
+def _cmd_show(args) -> int:
+    from .experiments.registry import claims, get_experiment
+
+    e = get_experiment(args.id)
+    print(f"{e.id}: {e.title}\nsource: {e.source}\n\n{e.description}\n\nparameters:")
+    for p in e.parameters:
+        rng = ""
+        if p.low is not None or p.high is not None:
+            rng = f" [{p.low if p.low is not None else '-inf'}, {p.high if p.high is not None else 'inf'}]"
+        if p.choices:
+            rng = f" one of {{{', '.join(p.choices)}}}"
+        unit = f" {p.unit}" if p.unit else ""
+        print(f"  {p.name} = {p.default!r}{unit}{rng}  {p.description}")
+    if e.metrics:
+        print("\nmetrics: " + ", ".join(e.metrics))
+    related = [c for c in claims() if e.id in c.experiments]
+    if related:
+        print("\nclaims:")
+        for c in related:
+            print(f"  [{c.source}] {c.text} (paper: {c.paper_value})")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from .experiments.runner import run_experiment
+
+    res = run_experiment(args.id, _parse_sets(args.set), args.out, animate=not args.no_animation)
+    print(json.dumps(res.metrics, indent=2))
+    print(f"wrote {res.out_dir} ({res.elapsed:.1f} s)", file=sys.stderr)
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from .experiments.report import build_report
+
+    rep = build_report(args.out, only=args.only, overrides=_parse_sets(args.set),
+                       resume=not args.force, animate=not args.no_animation)
+    held = sum(1 for c in rep.claims if c["holds"])
+    print(f"wrote {rep.index}: {len(rep.results)} experiments, {len(rep.failures)} failed; "
+          f"claims: {held} hold of {len(rep.claims)}")
+    return 1 if rep.failures else 0
+
+
+def _cmd_diagrams(args) -> int:
+    from .experiments.schemes import render_schemes
+
+    paths = render_schemes(args.out, only=args.only)
+    print(f"wrote {len(paths)} diagrams to {args.out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="robctl", description="drake_robctl: classic robot-control "
+                                     "schemes as Drake diagrams")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list registered experiments").set_defaults(func=_cmd_list)
+    p = sub.add_parser("show", help="show an experiment's parameters, metrics and claims")
+    p.add_argument("id")
+    p.set_defaults(func=_cmd_show)
+    p = sub.add_parser("run", help="run one experiment")
+    p.add_argument("id")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--out", default="results", help="parent output folder (default: results)")
+    p.add_argument("--no-animation", action="store_true", help="skip the Meshcat HTML animation")
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("report", help="run every experiment and write the HTML report")
+    p.add_argument("--out", default="report")
+    p.add_argument("--only", nargs="+", metavar="ID", help="run only these experiments")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter in every experiment that has it")
+    p.add_argument("--force", action="store_true", help="re-run experiments already in --out")
+    p.add_argument("--no-animation", action="store_true")
+    p.set_defaults(func=_cmd_report)
+    p = sub.add_parser("diagrams", help="render every block scheme as SVG with an index")
+    p.add_argument("--out", default="diagrams")
+    p.add_argument("--only", nargs="+", metavar="NAME")
+    p.set_defaults(func=_cmd_diagrams)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (KeyError, ValueError) as err:
+        msg = err.args[0] if isinstance(err, KeyError) and err.args else err
+        print(f"robctl: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("robctl: interrupted (finished results are kept)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

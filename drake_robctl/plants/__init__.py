@@ -1,0 +1,1 @@
+"""Plants: the simulated robots (Drake ``MultibodyPlant`` builders) and their data."""

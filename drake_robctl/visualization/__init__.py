@@ -1,0 +1,1 @@
+"""Pictures: Meshcat HTML animations and rendered block-scheme diagrams."""
