@@ -44,7 +44,11 @@ class RunContext:
     params : dict
         The resolved parameters.
     animate : bool
-        Whether the experiment should write its Meshcat HTML animation.
+        Whether the experiment should write its Meshcat HTML animation (check it before
+        building one).
+    plots : bool
+        Whether figures are wanted (sweeps run thousands of runs without them); when False,
+        :meth:`save_figure` discards the figure, and an experiment may skip plotting.
     figures : list of dict
         ``{"file": ..., "caption": ...}`` for each saved figure, in order.
     """
@@ -52,16 +56,20 @@ class RunContext:
     out_dir: Path
     params: dict
     animate: bool = True
+    plots: bool = True
     figures: list = field(default_factory=list)
     files: list = field(default_factory=list)
 
     def path(self, name: str) -> Path:
         return self.out_dir / name
 
-    def save_figure(self, fig, name: str, caption: str = "") -> Path:
+    def save_figure(self, fig, name: str, caption: str = "") -> Path | None:
         """Save a matplotlib figure as ``name``.png and close it."""
         import matplotlib.pyplot as plt
 
+        if not self.plots:
+            plt.close(fig)
+            return None
         fname = name if name.endswith(".png") else f"{name}.png"
         path = self.path(fname)
         fig.savefig(path, dpi=110, bbox_inches="tight")
@@ -153,7 +161,7 @@ def load_result(experiment_id: str, out: str | os.PathLike) -> RunResult:
 
 def run_experiment(experiment_id: str, overrides: Mapping[str, Any] | None = None,
                    out: str | os.PathLike = "results", *, animate: bool = True,
-                   resume: bool = False) -> RunResult:
+                   plots: bool = True, resume: bool = False) -> RunResult:
     """Run a registered experiment and write its outputs to ``out/experiment_id``.
 
     Parameters
@@ -166,6 +174,8 @@ def run_experiment(experiment_id: str, overrides: Mapping[str, Any] | None = Non
         Parent folder; the run's files go to ``out/experiment_id``.
     animate : bool
         Write the Meshcat HTML animation where the experiment has one.
+    plots : bool
+        Write the figures (sweeps turn them off).
     resume : bool
         Skip the run if ``out/experiment_id`` already holds it (same parameters and version).
 
@@ -185,7 +195,7 @@ def run_experiment(experiment_id: str, overrides: Mapping[str, Any] | None = Non
         return load_result(experiment_id, out)
     out.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f".{experiment_id}.tmp-", dir=out))
-    ctx = RunContext(out_dir=staging, params=dict(params), animate=animate)
+    ctx = RunContext(out_dir=staging, params=dict(params), animate=animate, plots=plots)
     start = time.perf_counter()
     try:
         metrics = _flat_metrics(experiment, experiment.run(dict(params), ctx))
