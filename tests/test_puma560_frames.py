@@ -32,5 +32,5 @@ def test_plant_jacobian_equals_dh_jacobian(plant):
 def test_plant_manipulability_vanishes_at_wrist_singularity(plant):
     q = np.array([0.3, 0.7, -1.2, 0.4, 0.0, -0.2])
     J = jacob0_plant(plant, q)
-    assert np.sqrt(abs(np.linalg.det(J @ J.T))) < 1e-12
+    assert np.linalg.svd(J, compute_uv=False).min() < 1e-12  # sqrt(det JJᵀ) is round-off limited
     assert kin.manipulability(q) < 1e-12
