@@ -3,11 +3,23 @@
 from __future__ import annotations
 
 import importlib
+import importlib.util
 
 __all__ = ["MODULES", "load_all"]
 
-#: Experiment modules, in report order.
+#: Experiment modules, in report order.  A module of this list that is not present in the
+#: installed package (a chapter not written yet) is passed over; an error *inside* a present
+#: module is raised, never hidden.
 MODULES: tuple[str, ...] = (
+    "ch1_trajectories",
+    "ch2_pd_gravity",
+    "ch3_inverse_dynamics",
+    "ch4_sliding_mode",
+    "ch5_workspace",
+    "ch6_uv_scanning",
+    "dob_siso",
+    "dob_rectangle",
+    "spbm",
 )
 
 _loaded = False
@@ -18,6 +30,8 @@ def load_all() -> None:
     global _loaded
     if _loaded:
         return
-    _loaded = True
     for name in MODULES:
-        importlib.import_module(f"drake_robctl.experiments.{name}")
+        full = f"drake_robctl.experiments.{name}"
+        if importlib.util.find_spec(full) is not None:
+            importlib.import_module(full)
+    _loaded = True
