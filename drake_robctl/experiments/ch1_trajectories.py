@@ -27,9 +27,10 @@ import numpy as np
 from ..kinematics import puma560 as kin
 from ..planners import CartesianTrajectory, SingularPathWarning, lspb, to_joint_trajectory
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Experiment, Parameter, register, register_claim
+from .registry import (Claim, ClaimResult, Experiment, Parameter, get_experiment, register,
+                       register_claim)
 
-__all__ = ["workspace_path", "wrist_held_poses", "joint_path_study"]
+__all__ = ["workspace_path", "wrist_held_poses", "joint_path_study", "chapter1_trajectory"]
 
 _Q_START = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])  # qn, with q3 inside limits
 
@@ -111,9 +112,21 @@ def joint_path_study(kind: str, params: dict) -> dict:
         "numeric_ik_mean_iterations": iters.mean(), "numeric_ik_max_iterations": iters.max(),
         "singular_path_warnings": singular_warnings,
     }
-    return {"t": t, "positions": positions, "T": T, "q": traj.q, "qd": traj.qd,
+    return {"trajectory": traj, "t": t, "positions": positions, "T": T, "q": traj.q, "qd": traj.qd,
             "manipulability": yosh, "min_singular_value": smin, "inverse_condition": icond,
             "iterations": iters, "success": success, "reasons": reasons, "metrics": metrics}
+
+
+def chapter1_trajectory(kind: str = "line", q5: float = np.pi / 4, **overrides):
+    """The chapter 1 joint trajectory (a :class:`~drake_robctl.planners.JointTrajectory`).
+
+    ``kind`` is ``"line"`` or ``"circle"``; ``overrides`` change the experiment's parameters
+    (``duration``, ``samples``, ``start``, ``end``, ``centre``, ``radius``).  Chapters 2-4 track it.
+    """
+    if kind not in ("line", "circle"):
+        raise ValueError(f"kind must be 'line' or 'circle', got {kind!r}")
+    params = get_experiment(f"ch1-{kind}-q5-pi4").resolve(overrides) | {"q5": float(q5)}
+    return joint_path_study(kind, params)["trajectory"]
 
 
 def _plot_study(ctx, kind: str, res: dict) -> None:
