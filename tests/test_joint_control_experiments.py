@@ -1,0 +1,266 @@
+"""Chapters 2-4 of the Puma report: the block-scheme builders, their metrics and the physics.
+
+PD + gravity (regulation from a nearby start, so that even case I settles in a short run),
+inverse dynamics on the nominal and the uncertain Puma, sliding mode sampled at 1 ms (its
+error reduction against the sampled-relay prediction, its chattering and the boundary layer),
+the Lyapunov functions of both, and every registered experiment run briefly.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_robctl.controllers import InverseDynamicsController, SlidingModeController
+from drake_robctl.experiments import ch3_inverse_dynamics as ch3
+from drake_robctl.experiments import ch4_sliding_mode as ch4
+from drake_robctl.experiments import joint_control as jc
+from drake_robctl.experiments.registry import claims, get_experiment
+from drake_robctl.experiments.runner import run_experiment
+from drake_robctl.experiments.schemes import schemes
+from drake_robctl.planners import JointTrajectory
+from drake_robctl.plants.puma560 import make_puma560_plant
+
+Q_HOLD = np.array(ch3.Q_FINAL)
+IDS = ([f"ch2-pd-gravity-{s}" for s in ("case1", "case2", "case3", "90pct")]
+       + ["ch3-inverse-dynamics-nominal", "ch3-inverse-dynamics-uncertain"]
+       + [f"ch4-sliding-mode-{s}" for s in ("z1", "z1-bl", "z10", "z10-bl")])
+
+
+def hold(q, duration=1.0) -> JointTrajectory:
+    """A constant desired configuration (regulation)."""
+    q = np.vstack([q, q])
+    return JointTrajectory(np.array([0.0, duration]), q, np.zeros_like(q), np.zeros_like(q))
+
+
+def regulate(kp, kd, duration, gamma=1.0, offset=0.01):
+    """PD + gravity from q_d − offset at rest to the constant q_d."""
+    system = jc.build_pd_gravity_diagram(hold(Q_HOLD), kp, kd, gravity_compensation=gamma,
+                                         log_period=0.01)
+    run = jc.simulate_joint_control(system, duration,
+                                    initial_state=np.r_[Q_HOLD - offset, np.zeros(6)])
+    return system, run
+
+
+# ---------------------------------------------------------------------- builders
+def test_loop_blocks_are_named_and_wired_like_the_report_figure():
+    traj = ch3.chapter3_trajectory()
+    system = jc.build_sliding_mode_diagram(traj, 400.0, 20.0, rho=1.0, period=1e-3)
+    names = {s.get_name() for s in system.diagram.GetSystems()}
+    assert names == {"joint_trajectory", "sliding_mode_controller", "puma560", "state_log",
+                     "desired_state_log", "actuation_log", "sliding_variable_log", "lyapunov_log"}
+    pd = jc.build_pd_gravity_diagram(traj, 100.0, 40.0)
+    assert pd.sliding_variable_log is None and pd.lyapunov_log is None
+    assert pd.controller.get_name() == "pd_gravity_controller"
+    # controller state feedback: the plant's state drives the controller's estimated_state
+    graph = system.diagram.GetGraphvizString()
+    assert "sliding_mode_controller" in graph and "puma560" in graph
+
+
+def test_simulated_robot_is_perturbed_while_the_controller_model_stays_nominal():
+    system = jc.build_inverse_dynamics_diagram(ch3.chapter3_trajectory(), 400.0, 20.0,
+                                               perturbation=jc.link2_perturbation(1.5, 0.5))
+    nominal = make_puma560_plant().GetBodyByName("link2").default_mass()
+    assert system.model_plant.GetBodyByName("link2").default_mass() == pytest.approx(nominal)
+    assert system.plant.GetBodyByName("link2").default_mass() == pytest.approx(1.5 * nominal)
+    assert jc.link2_perturbation(1.0, 1.0) is None
+    for exp_id in IDS:
+        exp = get_experiment(exp_id)
+        for name in ("link2_mass_scale", "link2_inertia_scale", "kp", "kd", "duration", "period"):
+            assert isinstance(exp.parameter(name).default, float), (exp_id, name)
+    uncertain = get_experiment("ch3-inverse-dynamics-uncertain").defaults()
+    assert (uncertain["link2_mass_scale"], uncertain["link2_inertia_scale"]) == (1.2, 1.3)
+
+
+@pytest.mark.parametrize("eps", [0.0, 1e-4, 10.0])
+def test_controller_block_diagrams_compute_the_library_laws(eps):
+    """Figs. 3.2 and 4.2 drawn from Drake primitives equal the leaf controllers."""
+    model = make_puma560_plant()
+    rng = np.random.default_rng(3)
+    pairs = [(InverseDynamicsController(model, 400.0, [20.0, 21, 22, 23, 24, 25]),
+              jc.build_inverse_dynamics_controller_diagram(model, 400.0, [20.0, 21, 22, 23, 24, 25]),
+              ("actuation",)),
+             (SlidingModeController(model, 400.0, 20.0, rho=2.0, P=3.0, boundary_layer=eps),
+              jc.build_sliding_mode_controller_diagram(model, 400.0, 20.0, rho=2.0, P=3.0,
+                                                       boundary_layer=eps),
+              ("actuation", "sliding_variable", "lyapunov_value"))]
+    inputs = {"estimated_state": np.r_[Q_HOLD, 0.3 * rng.normal(size=6)],
+              "desired_state": np.r_[Q_HOLD + 0.01 * rng.normal(size=6), 0.3 * rng.normal(size=6)],
+              "desired_acceleration": rng.normal(size=6)}
+    for leaf, diagram, outputs in pairs:
+        values = []
+        for system in (leaf, diagram):
+            context = system.CreateDefaultContext()
+            for name, value in inputs.items():
+                system.GetInputPort(name).FixValue(context, value)
+            values.append([system.GetOutputPort(p).Eval(context).copy() for p in outputs])
+        for a, b in zip(*values):
+            np.testing.assert_allclose(b, a, rtol=1e-10, atol=1e-10)
+    z = values[0][1]
+    assert (np.linalg.norm(z) < eps) == (eps == 10.0)      # inside / outside the layer both tested
+
+
+def test_every_scheme_of_chapters_2_to_4_is_registered_with_its_figure():
+    figures = {s.name: s.figure for s in schemes()}
+    expected = {"pd_gravity_linear": "001 §2.2", "pd_gravity_circular": "001 §2.3",
+                "inverse_dynamics": "001 Fig. 3.1", "inverse_dynamics_controller": "001 Fig. 3.2",
+                "sliding_mode": "001 Fig. 4.1", "sliding_mode_compensation": "001 Fig. 4.2"}
+    assert {k: figures.get(k) for k in expected} == expected
+    compensation = next(s for s in schemes() if s.name == "sliding_mode_compensation").build()
+    names = {s.get_name() for s in compensation.GetSystems()}
+    assert {"state_error", "sliding_variable", "robust_compensation", "outer_loop_sum",
+            "inverse_dynamics"} <= names
+
+
+# ---------------------------------------------------------------------- metrics
+def test_tracking_metrics_on_known_signals():
+    t = np.linspace(0.0, 2.0, 201)
+    error = np.zeros((201, 6))
+    error[:, 1] = 0.01 * np.exp(-5.0 * t)             # crosses 1e-3 at t = ln(10)/5
+    error[:, 3] = -2e-4
+    q_desired = np.ones((201, 6))
+    u = np.zeros((201, 6))
+    u[::2, 0] = 1.0                                   # a ±1 square wave: |Δu| = 1 per step
+    m = jc.tracking_metrics(t, q_desired, q_desired - error, u)
+    assert m["max_error"] == pytest.approx(0.01)
+    assert m["settling_time"] == pytest.approx(np.log(10) / 5, abs=0.01)
+    assert m["steady_state_error_j4"] == pytest.approx(-2e-4)
+    assert m["final_error_norm"] == pytest.approx(np.hypot(0.01 * np.exp(-10.0), 2e-4))
+    assert m["max_torque"] == 1.0
+    assert m["torque_total_variation"] == pytest.approx(200 / 2.0)
+    assert set(m) == set(jc.JOINT_METRICS)
+    assert np.isnan(jc.settling_time(t, 2e-3 * np.ones((201, 6))))
+    assert jc.settling_time(t, np.zeros((201, 6))) == 0.0
+
+
+# ---------------------------------------------------------------------- chapter 2
+def test_pd_gravity_zero_steady_state_error_for_all_three_gain_cases():
+    """Report cases I-III, exact gravity: q → q_d for any SPD gains; higher gains settle faster."""
+    settle = {}
+    for case, (kp, kd, duration) in {"I": (1.0, 2.0, 70.0), "II": (100.0, 20.0, 4.0),
+                                     "III": (100.0, 40.0, 4.0)}.items():
+        system, run = regulate(kp, kd, duration)
+        assert np.abs(run.error[-1]).max() < 1e-4, case
+        settle[case] = jc.settling_time(run.t, run.error, 1e-3)
+        V = jc.pd_gravity_lyapunov(system.plant, run.q, run.v, run.q_desired, kp)
+        assert jc.lyapunov_max_increase(V) < 1e-9, case     # V̇ = -q̇ᵀ(D + Kd)q̇ ≤ 0
+        assert V[-1] < 1e-4 * V[0], case
+    assert settle["I"] > 10.0 * max(settle["II"], settle["III"])
+    assert settle["I"] > 20.0                         # friction B G² makes case I slow
+
+
+def test_pd_gravity_90_percent_steady_state_error_is_the_gravity_fixed_point():
+    system, run = regulate(100.0, 40.0, 5.0, gamma=0.9)
+    fixed_point = jc.gravity_fixed_point(system.model_plant, Q_HOLD, 100.0, 0.9)
+    assert np.linalg.norm(fixed_point) > 1e-2
+    assert np.linalg.norm(run.error[-1] - fixed_point) < 0.01 * np.linalg.norm(fixed_point)
+    # exact compensation has no fixed-point error; the robot's gravity enters when it differs
+    assert np.abs(jc.gravity_fixed_point(system.model_plant, Q_HOLD, 100.0, 1.0)).max() < 1e-12
+    heavy = make_puma560_plant(perturbation=jc.link2_perturbation(1.2, 1.0))
+    assert np.abs(jc.gravity_fixed_point(system.model_plant, Q_HOLD, 100.0, 1.0, plant=heavy))[1] > 1e-3
+
+
+# ---------------------------------------------------------------------- chapter 3
+def test_inverse_dynamics_error_vanishes_on_nominal_model_and_not_on_uncertain(tmp_path):
+    over = {"duration": 3.0}
+    nominal = run_experiment("ch3-inverse-dynamics-nominal", over, tmp_path, animate=True).metrics
+    uncertain = run_experiment("ch3-inverse-dynamics-uncertain", over, tmp_path, animate=False).metrics
+    assert nominal["max_error"] < 1e-3
+    assert nominal["final_error_norm"] < 1e-6
+    for j in (1, 2, 3):                               # coupling: joints 1 and 3 too
+        assert abs(uncertain[f"steady_state_error_j{j}"]) > max(1e-5, 10 * nominal["final_error_norm"])
+    assert uncertain["final_error_norm"] == pytest.approx(
+        uncertain["predicted_steady_state_error_norm"], rel=0.02)
+    html = (tmp_path / "ch3-inverse-dynamics-nominal" / "animation.html").read_text()
+    assert "<script" in html
+
+
+# ---------------------------------------------------------------------- chapter 4
+def _study(exp_id, **over):
+    params = get_experiment(exp_id).resolve({"reaching_velocity_error": 0.0} | over)
+    return ch4.sliding_mode_study(params)["metrics"]
+
+
+def test_sampled_sliding_mode_reduces_the_error_by_the_relay_prediction_not_10x():
+    """Measured: at Ts = 1 ms the switching law divides the uncertain-model error of inverse
+    dynamics by r = 1 + 2Kd/((Kp + 1) Kp Ts) ≈ 1.25 (the report's ≥ 10× needs Ts ≲ 28 µs);
+    with the boundary layer ε = ρ Ts Q22 by 1.125.  Steady state (the slow mode has τ ≈ 4 s)."""
+    params = get_experiment("ch3-inverse-dynamics-uncertain").resolve({"duration": 22.0})
+    id_error = ch3.inverse_dynamics_study(params)["metrics"]["final_error_norm"]
+    for exp_id, expected in (("ch4-sliding-mode-z1", 1.0 + 2 * 20 / (401 * 400 * 1e-3)),
+                             ("ch4-sliding-mode-z1-bl", 1.0 + 20 / (401 * 400 * 1e-3))):
+        m = _study(exp_id, duration=22.0)
+        assert m["predicted_error_reduction"] == pytest.approx(expected, rel=1e-6)
+        assert id_error / m["final_error_norm"] == pytest.approx(expected, rel=0.03), exp_id
+
+
+def test_p_scale_leaves_the_switching_law_unchanged():
+    """z scales with P = pI, so w = ρ z/‖z‖ (and the ε rule) do not: Z_1 ≡ Z_10."""
+    z1, z10 = (_study(i, duration=2.5) for i in ("ch4-sliding-mode-z1-bl", "ch4-sliding-mode-z10-bl"))
+    assert z10["boundary_layer"] == pytest.approx(10 * z1["boundary_layer"])
+    assert z10["final_error_norm"] == pytest.approx(z1["final_error_norm"], rel=1e-6)
+
+
+def test_boundary_layer_rule_needs_a_sample_period():
+    params = get_experiment("ch4-sliding-mode-z1-bl").resolve({"period": 0.0, "duration": 0.1})
+    with pytest.raises(ValueError, match="boundary_layer_scale"):
+        ch4.sliding_mode_study(params)
+
+
+# ---------------------------------------------------------------------- every experiment, briefly
+SHORT = {"ch2": {"duration": 1.5, "trajectory_time": 1.0}, "ch3": {"duration": 2.5},
+         "ch4": {"duration": 2.5, "reaching_duration": 0.3}}
+
+
+PLOTTED = ("ch2-pd-gravity-case2", "ch3-inverse-dynamics-uncertain", "ch4-sliding-mode-z1-bl")
+
+
+@pytest.fixture(scope="module")
+def short_runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("joint_control")
+    return {i: run_experiment(i, SHORT[i[:3]], out, animate=False, plots=i in PLOTTED) for i in IDS}
+
+
+def test_every_joint_control_experiment_writes_the_required_metrics(short_runs):
+    for exp_id, res in short_runs.items():
+        exp = get_experiment(exp_id)
+        saved = json.loads((res.out_dir / "metrics.json").read_text())
+        assert set(jc.JOINT_METRICS) | set(exp.metrics) <= set(saved), exp_id
+        for key in ("final_error_norm", "max_error", "max_torque", "torque_total_variation"):
+            assert saved[key] is not None and np.isfinite(saved[key]), (exp_id, key)
+        assert (res.out_dir / "signals.npz").exists()
+        if exp_id in PLOTTED:
+            files = {f["file"] for f in res.figures}
+            assert {"joints.png", "error.png", "torque.png"} <= files, exp_id
+            assert all((res.out_dir / f).exists() for f in files)
+
+
+def test_chattering_without_boundary_layer_and_smoothing_with_it(short_runs):
+    tv = {s: short_runs[f"ch4-sliding-mode-{s}"].metrics["torque_total_variation"]
+          for s in ("z1", "z1-bl", "z10", "z10-bl")}
+    tv_id = short_runs["ch3-inverse-dynamics-uncertain"].metrics["torque_total_variation"]
+    assert tv["z1"] > 50 * tv_id and tv["z10"] > 50 * tv_id
+    assert tv["z1"] > 5 * tv["z1-bl"] and tv["z10"] > 5 * tv["z10-bl"]
+
+
+def test_sliding_mode_lyapunov_decreases_outside_the_layer(short_runs):
+    for s in ("z1", "z1-bl", "z10", "z10-bl"):
+        m = short_runs[f"ch4-sliding-mode-{s}"].metrics
+        assert m["lyapunov_increase_outside_layer"] < 0.0, s
+        assert m["lyapunov_reaching_ratio"] < 0.1, s        # V fell 10× before reaching the layer
+
+
+def test_pd_gravity_lyapunov_metric_during_the_hold(short_runs):
+    for s in ("case1", "case2", "case3"):
+        m = short_runs[f"ch2-pd-gravity-{s}"].metrics
+        assert m["lyapunov_max_increase"] < 1e-9, s
+    assert short_runs["ch2-pd-gravity-90pct"].metrics["fixed_point_error_norm"] > 1e-2
+
+
+def test_claims_of_chapters_2_to_4_are_registered():
+    ids = {c.id for c in claims()}
+    assert {"ch2-pd-gravity", "ch2-pd-gravity-lyapunov", "ch3-inverse-dynamics",
+            "ch4-sliding-mode-removes-error", "ch4-boundary-layer-smooths-chattering",
+            "ch4-sliding-mode-lyapunov"} <= ids
