@@ -7,6 +7,13 @@ Joint space (document 001, ch. 2-4), each holding a model ``MultibodyPlant`` as 
 * :class:`SlidingModeController`: robust sliding mode (Lyapunov redesign), with
   :func:`suggest_rho` / :func:`uncertainty_eta` to choose its robust gain.
 
+Workspace (document 001, ch. 5):
+
+* :class:`WorkspacePDGravityController`, :class:`WorkspaceInverseDynamicsController` (pose
+  error with :func:`orientation_error`), and the report's own scheme
+  :class:`JointViaIKController` (workspace trajectory → IK at a lower rate → interpolation →
+  joint-space control).
+
 Disturbance observers (document 003):
 
 * :class:`DecentralizedDOBController`: discrete bank of SISO P-D controllers, each with its
@@ -16,12 +23,26 @@ Disturbance observers (document 003):
 from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
 from drake_robctl.controllers._model import ModelBasedController, validate_model_plant
 from drake_robctl.controllers.inverse_dynamics import InverseDynamicsController
+from drake_robctl.controllers.ik_joint_scheme import (
+    InverseKinematicsError,
+    JointViaIKController,
+    LinearJointInterpolator,
+    SampledInverseKinematics,
+)
 from drake_robctl.controllers.pd_gravity import PDGravityController
 from drake_robctl.controllers.sliding_mode import (
     SlidingModeController,
     sliding_mode_lyapunov_matrix,
     suggest_rho,
     uncertainty_eta,
+)
+from drake_robctl.controllers.workspace import (
+    ORIENTATION_REPRESENTATIONS,
+    SingularityDampingWarning,
+    WorkspaceInverseDynamicsController,
+    WorkspacePDGravityController,
+    damped_least_squares_inverse,
+    orientation_error,
 )
 
 __all__ = [
@@ -34,4 +55,14 @@ __all__ = [
     "suggest_rho",
     "uncertainty_eta",
     "DecentralizedDOBController",
+    "orientation_error",
+    "ORIENTATION_REPRESENTATIONS",
+    "SingularityDampingWarning",
+    "WorkspacePDGravityController",
+    "WorkspaceInverseDynamicsController",
+    "damped_least_squares_inverse",
+    "SampledInverseKinematics",
+    "LinearJointInterpolator",
+    "JointViaIKController",
+    "InverseKinematicsError",
 ]

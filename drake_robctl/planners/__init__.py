@@ -27,6 +27,25 @@ from drake_robctl.planners.joint_space import (
 )
 from drake_robctl.planners.sources import CartesianTrajectorySource, JointTrajectorySource
 from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory
+from drake_robctl.planners.uv_scan import (
+    BRANCH_PREFERENCE,
+    LAMP_HALF_ANGLE,
+    Coverage,
+    CylinderFootprint,
+    CylindricalPatch,
+    PlanarPatch,
+    SurfaceGrid,
+    UVScanPlan,
+    coverage,
+    cylinder_footprint,
+    lamp_pyramid_contains,
+    lamp_surface_errors,
+    lit_points,
+    plan_cylinder_scan,
+    plan_plane_scan,
+    plane_footprint_side,
+    scan_joint_trajectory,
+)
 
 __all__ = [
     "JointTrajectory", "CartesianTrajectory",
@@ -35,4 +54,8 @@ __all__ = [
     "to_joint_trajectory", "UnreachablePathError", "SingularPathWarning",
     "JointTrajectorySource", "CartesianTrajectorySource",
     "jtraj_source", "lspb_joint_source", "ctraj_source",
+    "PlanarPatch", "CylindricalPatch", "SurfaceGrid", "UVScanPlan", "Coverage", "CylinderFootprint",
+    "LAMP_HALF_ANGLE", "BRANCH_PREFERENCE", "plan_plane_scan", "plan_cylinder_scan", "coverage",
+    "lit_points", "lamp_pyramid_contains", "lamp_surface_errors", "plane_footprint_side",
+    "cylinder_footprint", "scan_joint_trajectory",
 ]
