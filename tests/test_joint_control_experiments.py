@@ -191,14 +191,26 @@ def test_sampled_sliding_mode_reduces_the_error_by_the_relay_prediction_not_10x(
     id_error = ch3.inverse_dynamics_study(params)["metrics"]["final_error_norm"]
     for exp_id, expected in (("ch4-sliding-mode-z1", 1.0 + 2 * 20 / (401 * 400 * 1e-3)),
                              ("ch4-sliding-mode-z1-bl", 1.0 + 20 / (401 * 400 * 1e-3))):
-        m = _study(exp_id, duration=22.0)
+        m = _study(exp_id, duration=22.0, period=1e-3)
         assert m["predicted_error_reduction"] == pytest.approx(expected, rel=1e-6)
         assert id_error / m["final_error_norm"] == pytest.approx(expected, rel=0.03), exp_id
 
 
+def test_sliding_mode_removes_the_uncertain_model_error_at_the_default_period():
+    """At the default 20 µs the sampled relay acts like the continuous law: the residual error
+    of inverse dynamics on the uncertain Puma is divided by at least 10 (measured ~40× after
+    a 2 s move and 1 s hold, ~18× after 20 s)."""
+    params = get_experiment("ch3-inverse-dynamics-uncertain").resolve({"duration": 3.0})
+    id_error = ch3.inverse_dynamics_study(params)["metrics"]["final_error_norm"]
+    m = _study("ch4-sliding-mode-z1", duration=3.0)
+    assert m["sample_period"] == ch4.DEFAULT_PERIOD and m["predicted_error_reduction"] > 10.0
+    assert id_error / m["final_error_norm"] >= 10.0
+
+
 def test_p_scale_leaves_the_switching_law_unchanged():
     """z scales with P = pI, so w = ρ z/‖z‖ (and the ε rule) do not: Z_1 ≡ Z_10."""
-    z1, z10 = (_study(i, duration=2.5) for i in ("ch4-sliding-mode-z1-bl", "ch4-sliding-mode-z10-bl"))
+    z1, z10 = (_study(i, duration=2.5, period=1e-3)
+               for i in ("ch4-sliding-mode-z1-bl", "ch4-sliding-mode-z10-bl"))
     assert z10["boundary_layer"] == pytest.approx(10 * z1["boundary_layer"])
     assert z10["final_error_norm"] == pytest.approx(z1["final_error_norm"], rel=1e-6)
 
@@ -211,7 +223,7 @@ def test_boundary_layer_rule_needs_a_sample_period():
 
 # ---------------------------------------------------------------------- every experiment, briefly
 SHORT = {"ch2": {"duration": 1.5, "trajectory_time": 1.0}, "ch3": {"duration": 2.5},
-         "ch4": {"duration": 2.5, "reaching_duration": 0.3}}
+         "ch4": {"duration": 2.5, "reaching_duration": 0.3, "period": 1e-3}}
 
 
 PLOTTED = ("ch2-pd-gravity-case2", "ch3-inverse-dynamics-uncertain", "ch4-sliding-mode-z1-bl")

@@ -22,9 +22,13 @@ Choices (documented rules, never tuned to a claim)
   :math:`|\tilde q_i| \le` ``rho_position_error`` (0.01 rad),
   :math:`|\dot{\tilde q}_i| \le` ``rho_velocity_error`` (0.1 rad/s), times ``rho_margin``
   (1.2).  The reaching run below starts inside that box.
-* **Sampling**: the controller is sampled at ``period`` = 1 ms with a zero-order hold, the
-  practical setting: the chattering is then real (the held torque switches every sample)
-  and the run is fast; a continuous switching law makes the integrator chatter instead.
+* **Sampling**: the controller is sampled at ``period`` = 20 µs with a zero-order hold.  The
+  report's law is continuous-time (Simulink); a continuous switching law makes an
+  error-controlled integrator chatter instead of the torque, so the law is sampled, and the
+  period must be short enough for the sampled relay to act like the continuous one (see
+  below: at 1 ms it only adds the stiffness :math:`2k_d/((k_p+1)T_s)` and divides the error by
+  1.25; the ≥ 10× of the continuous law needs :math:`T_s \lesssim` 28 µs).  20 µs is the
+  longest round period inside that bound; ``--set period=1e-3`` shows the 1 ms behaviour.
 * **ε** (``boundary_layer_scale`` κ = 1 in the ``-bl`` experiments, or an explicit
   ``boundary_layer``): :math:`\varepsilon = \kappa\,\rho\,T_s\,\lambda_{max}(Q_{22})`
   (:func:`switching_band`), the change of z that one sample of the full switching term
@@ -88,6 +92,10 @@ from .schemes import BlockScheme, register_scheme
 
 __all__ = ["switching_band", "predicted_error_reduction", "design_rho", "sliding_mode_study",
            "SLIDING_MODE_CASES"]
+
+#: Default controller sample period (s): short enough for the sampled relay to act like the
+#: report's continuous-time law (the error reduction bound r above exceeds 10).
+DEFAULT_PERIOD = 2e-5
 
 #: id suffix -> (P scale, boundary_layer_scale κ, report section, report figures).
 SLIDING_MODE_CASES: dict[str, tuple[float, float, str, tuple[str, str, str]]] = {
@@ -180,6 +188,7 @@ def sliding_mode_study(params: dict) -> dict:
     band = switching_band(rho, params["period"], Q)
     metrics |= {
         "rho": rho,
+        "sample_period": params["period"],
         "boundary_layer": eps,
         "switching_band": band,
         "predicted_error_reduction": predicted_error_reduction(params["kp"], Q, rho,
@@ -277,7 +286,7 @@ def _experiment(suffix: str):
         return res["metrics"]
 
     parameters = move_parameters(duration=20.0, link2_mass_scale=1.2, link2_inertia_scale=1.3,
-                                 period=1e-3) + (
+                                 period=DEFAULT_PERIOD) + (
         Parameter("P", p_scale, "", "Lyapunov right-hand side P = P·I (the report's Z_1 / Z_10)",
                   low=1e-9),
         Parameter("rho", 0.0, "rad/s²", "robust gain ρ (0: suggest_rho rule)", low=0.0),
@@ -303,7 +312,7 @@ def _experiment(suffix: str):
         description=("Inverse dynamics on the nominal model plus the robust term "
                      "w = ρ z/max(‖z‖, ε), z = DᵀQξ, P = p·I, driving the uncertain Puma (link 2 "
                      "+20 % mass, +30 % inertia) along the chapter 3 jtraj; ρ by suggest_rho, "
-                     "ε = κ ρ Ts λmax(Q22), controller sampled at 1 ms; a reaching run from a "
+                     "ε = κ ρ Ts λmax(Q22), controller sampled at 20 µs; a reaching run from a "
                      "velocity error checks that V = ξᵀQξ decreases outside the layer."),
         parameters=parameters, run=run,
         metrics=JOINT_METRICS + ("rho", "boundary_layer", "switching_band",
@@ -324,7 +333,8 @@ def _judge_error(m) -> ClaimResult:
     return ClaimResult(
         f"final error norm: inverse dynamics {id_error:.3g} rad; reduction by sliding mode "
         + ", ".join(f"{s} {ratios[s]:.3g}× (predicted {pred[s]:.3g}×)" for s in SLIDING_MODE_CASES)
-        + f"; ρ = {m['ch4-sliding-mode-z1']['rho']:.3g} rad/s², Ts = 1 ms",
+        + f"; ρ = {m['ch4-sliding-mode-z1']['rho']:.3g} rad/s², "
+          f"Ts = {m['ch4-sliding-mode-z1']['sample_period'] * 1e6:.3g} µs",
         ratios["z1"] >= 10.0 and ratios["z10"] >= 10.0)
 
 

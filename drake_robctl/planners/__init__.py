@@ -25,6 +25,12 @@ from drake_robctl.planners.joint_space import (
     lspb_joint_source,
     lspb_polynomial,
 )
+from drake_robctl.planners.rectangle import (
+    RECTANGLE_PLANES,
+    RectanglePath,
+    rectangle_joint_trajectory,
+    rectangle_path,
+)
 from drake_robctl.planners.sources import CartesianTrajectorySource, JointTrajectorySource
 from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory
 from drake_robctl.planners.uv_scan import (
@@ -58,4 +64,5 @@ __all__ = [
     "LAMP_HALF_ANGLE", "BRANCH_PREFERENCE", "plan_plane_scan", "plan_cylinder_scan", "coverage",
     "lit_points", "lamp_pyramid_contains", "lamp_surface_errors", "plane_footprint_side",
     "cylinder_footprint", "scan_joint_trajectory",
+    "RECTANGLE_PLANES", "RectanglePath", "rectangle_path", "rectangle_joint_trajectory",
 ]
