@@ -3,8 +3,15 @@
 - :mod:`~drake_robctl.analysis.dob_sensitivity`: transfer functions, characteristic polynomial,
   Routh-Hurwitz bounds, root loci and envelopes of the P-D servo with disturbance observer
   (Gorez & Galardini 1991, eqs. 5-12, Figs. 5-6).
+- :mod:`~drake_robctl.analysis.mrac_design`: the MRAC reference model and the Lyapunov weights
+  P2, P3 of the adaptive PD law (document 002, eqs. 61-63).
 """
 
+from drake_robctl.analysis.mrac_design import (
+    mrac_weights,
+    mrac_weights_closed_form,
+    reference_model_matrix,
+)
 from drake_robctl.analysis.dob_sensitivity import (
     PAPER_BANDWIDTH_RATIO_RANGE,
     PAPER_BETA_RANGE,
@@ -37,6 +44,9 @@ from drake_robctl.analysis.dob_sensitivity import (
 )
 
 __all__ = [
+    "mrac_weights",
+    "mrac_weights_closed_form",
+    "reference_model_matrix",
     "PAPER_BANDWIDTH_RATIO_RANGE",
     "PAPER_BETA_RANGE",
     "PAPER_DELTA_RANGE",

@@ -14,6 +14,11 @@ Workspace (document 001, ch. 5):
   :class:`JointViaIKController` (workspace trajectory → IK at a lower rate → interpolation →
   joint-space control).
 
+Stewart platform (document 002):
+
+* :class:`LegPDController` (fixed gains, eq. 40) and :class:`MRACLegController` (adaptive PD
+  gains, eqs. 76-77) on leg lengths.
+
 Disturbance observers (document 003):
 
 * :class:`DecentralizedDOBController`: discrete bank of SISO P-D controllers, each with its
@@ -29,7 +34,9 @@ from drake_robctl.controllers.ik_joint_scheme import (
     LinearJointInterpolator,
     SampledInverseKinematics,
 )
+from drake_robctl.controllers.mrac import MRACLegController
 from drake_robctl.controllers.pd_gravity import PDGravityController
+from drake_robctl.controllers.stewart_pd import LegPDController
 from drake_robctl.controllers.sliding_mode import (
     SlidingModeController,
     sliding_mode_lyapunov_matrix,
@@ -65,4 +72,6 @@ __all__ = [
     "LinearJointInterpolator",
     "JointViaIKController",
     "InverseKinematicsError",
+    "LegPDController",
+    "MRACLegController",
 ]
