@@ -34,8 +34,9 @@ def _cmd_list(args) -> int:
 
     exps = experiments()
     width = max((len(e.id) for e in exps), default=0)
+    swidth = max((len(e.source) for e in exps), default=0)
     for e in exps:
-        print(f"{e.id:<{width}}  {e.source:<14}  {e.title}")
+        print(f"{e.id:<{width}}  {e.source:<{swidth}}  {e.title}")
     return 0
 
 

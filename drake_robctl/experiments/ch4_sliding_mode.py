@@ -285,7 +285,8 @@ def _experiment(suffix: str):
                                                             params["link2_inertia_scale"]))
         return res["metrics"]
 
-    parameters = move_parameters(duration=20.0, link2_mass_scale=1.2, link2_inertia_scale=1.3,
+    # 8 s: the 2 s move and a 6 s hold; at 20 µs the error settles within ~1 s of the hold
+    parameters = move_parameters(duration=8.0, link2_mass_scale=1.2, link2_inertia_scale=1.3,
                                  period=DEFAULT_PERIOD) + (
         Parameter("P", p_scale, "", "Lyapunov right-hand side P = P·I (the report's Z_1 / Z_10)",
                   low=1e-9),
