@@ -2,15 +2,24 @@
 
 Run on demand (not collected by pytest)::
 
-    python benchmarks/bench_joint_controllers.py [--duration 3] [--repeats 5]
+    python benchmarks/bench_joint_controllers.py [--duration 3] [--repeats 9] [--cases pd_gravity,...]
 
-Each case simulates the same diagram twice, once with our controller and once with Drake's
-built-in doing the same law, on the same Puma 560 plant (continuous, and discrete with a
-1 ms step), the same desired signals and the same integrator settings (Drake's default RK3,
-target accuracy 1e-6).  Runs of the two are interleaved; the median wall time of
-``Simulator.AdvanceTo`` (construction and initialisation excluded) is reported, with the ratio
-ours / built-in, the number of integrator steps and controller-free sanity numbers: the
-largest difference of the final states (the laws are the same, so it is round-off).
+Each case simulates the same closed loop once per controller variant: the same Puma 560 plant
+(continuous, and discrete with a 1 ms step), the same desired signals, the same initial state
+and the same simulator settings, those of the report's experiments
+(:class:`drake_robctl.simulation.SimulationSettings`: RK3 with error control, target accuracy
+1e-6, largest step 10 ms).  The laws are the same, so the integrators take the same steps and
+evaluate the controllers equally often: the table prints the steps and, on the continuous
+plant, the derivative evaluations (one controller evaluation each), and the largest difference
+of the final states (round-off when the laws are the same).
+
+Timing, made robust to a shared machine: the systems are built and warmed up once; then each
+repeat runs every variant once, in an order that alternates between repeats, each run on a fresh
+``Simulator`` after ``gc.collect()``; only ``Simulator.AdvanceTo`` is timed, in wall time and
+in CPU time of the simulating thread (``time.thread_time``, which other processes on the machine
+do not inflate as much).  The ratio ours / reference is computed per repeat, between runs that
+were adjacent in time, and its median and quartiles are printed.  The acceptance figure is the
+median wall-time ratio against the built-in.
 
 Cases
 -----
@@ -21,34 +30,50 @@ Cases
     τ = −τ_g(q) − τ_app + Kp(q_d − q) + Kd(v_d − v), where τ_app holds the model's force
     elements, joint damping included; our law does not cancel damping.  So the model given to
     both is the Puma *without* viscous friction: then both compute −τ_g + Kp q̃ − Kd q̇
-    exactly.  The simulated robot keeps its friction.
+    exactly.  The simulated robot keeps its friction.  ``JointStiffnessController`` does three
+    passes over the tree (force elements, inverse dynamics, bias term) where our law needs one
+    (``CalcGravityGeneralizedForces``); a stateless C++ composition with that one pass
+    (``Multiplexer`` [x_d; x], ``MatrixGain`` [Kp, 0, −Kp, −Kd], Drake's ``InverseDynamics`` in
+    gravity-compensation mode, ``Adder``) is reported as well.
 ``inverse_dynamics``
     :class:`~drake_robctl.controllers.InverseDynamicsController` vs Drake's
     ``InverseDynamicsController`` (ki = 0, reference acceleration on), tracking a 2 s
     ``jtraj`` q_init → q_final, model = nominal Puma with friction.  Drake's controller is a
     Diagram whose ``PidController`` always carries n continuous integrator states (even with
-    ki = 0), which the simulator must integrate, also beside a discrete plant.  So a second
-    reference is reported: a stateless C++ composition doing the same law
-    (``MatrixGain`` [Kp Kd] on x_d − x, ``Adder`` with q̈_d, Drake's ``InverseDynamics``).
+    ki = 0), which the simulator must integrate, also beside a discrete plant (hence a few
+    extra steps there).  So a second, stricter reference is reported: a stateless C++
+    composition doing the same law (``MatrixGain`` [Kp Kd] on x_d − x, ``Adder`` with q̈_d,
+    Drake's ``InverseDynamics``).
 ``sliding_mode``
     Our :class:`~drake_robctl.controllers.SlidingModeController` (boundary layer 1e-3, ρ from
     :func:`~drake_robctl.controllers.suggest_rho`) on the same tracking task, against the
     same two references (it costs one inverse-dynamics pass plus the robust term; its law
     differs by w, which stays small here because the simulated robot is the nominal one).
+
+``python_floor`` (in the first two cases)
+    The same law as a *minimal* Python ``LeafSystem``: no validation, no B⁻¹ map, the model
+    context held on the system (which this package's style forbids: it is not per-context),
+    the fewest pydrake calls.  Not a product, a yardstick: its ratio to the built-in is what
+    any Python ``LeafSystem`` doing this law costs on the machine at hand (the callback from
+    C++ into Python alone costs several µs), so it tells whether a target ratio is reachable
+    here at all.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import statistics
 import time
+from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.multibody.tree import MultibodyForces
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.controllers import InverseDynamics, JointStiffnessController
 from pydrake.systems.controllers import InverseDynamicsController as DrakeInverseDynamicsController
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, ConstantVectorSource, Gain, MatrixGain
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Adder, ConstantVectorSource, Gain, MatrixGain, Multiplexer
 
 from drake_robctl.controllers import (
     InverseDynamicsController,
@@ -58,15 +83,18 @@ from drake_robctl.controllers import (
 )
 from drake_robctl.planners import jtraj
 from drake_robctl.plants.puma560 import make_puma560_plant, make_uncertain_puma560_plant
+from drake_robctl.simulation import SimulationSettings
 
 Q_INIT = np.array([0.0, 0.1, 0.0, 0.0, 0.1, 0.0])
 Q_FINAL = np.array([0.2, 0.3, 0.1, 0.4, 0.25, 0.35])
 N = 6
 KP_PD, KD_PD = 100.0, 40.0
 KP_ID, KD_ID = 400.0, 20.0
-ACCURACY = 1e-6
+SETTINGS = SimulationSettings()          # the report's experiments: RK3, 1e-6, max step 10 ms
+TARGET = 1.25                            # acceptance: median wall-time ratio ours / built-in
 
 
+# ---------------------------------------------------------------------- references
 class _StatelessInverseDynamics:
     """Builder of the pure-C++ reference: y = q̈_d + [Kp Kd](x_d − x), τ = ID(q, v, y)."""
 
@@ -93,47 +121,124 @@ class _StatelessInverseDynamics:
         return ports
 
 
+class _StatelessPD:
+    """Builder of the pure-C++ PD reference: u = −τ_g(q) + [Kp, 0, −Kp, −Kd] [x_d; x]."""
+
+    def __init__(self, model, kp, kd):
+        self.model, self.kp, self.kd = model, kp, kd
+
+    def add_to(self, builder):
+        eye, zero = np.eye(N), np.zeros((N, N))
+        stack = builder.AddSystem(Multiplexer([2 * N, 2 * N]))                 # [x_d; x]
+        pd = builder.AddSystem(MatrixGain(np.hstack([self.kp * eye, zero, -self.kp * eye,
+                                                     -self.kd * eye])))
+        gravity = builder.AddSystem(InverseDynamics(
+            self.model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))   # −τ_g(q)
+        total = builder.AddSystem(Adder(2, N))
+        builder.Connect(stack.get_output_port(), pd.get_input_port())
+        builder.Connect(pd.get_output_port(), total.get_input_port(0))
+        builder.Connect(gravity.get_output_port_generalized_force(), total.get_input_port(1))
+        return {"estimated_state": [stack.get_input_port(1), gravity.get_input_port_estimated_state()],
+                "desired_state": [stack.get_input_port(0)],
+                "actuation": total.get_output_port()}                  # B = I for the Puma
+
+
+class _PythonFloorPD(LeafSystem):
+    """Yardstick only: u = −τ_g(q) + Kp q̃ − Kd q̇ with the fewest pydrake calls (context on self)."""
+
+    def __init__(self, model, kp, kd):
+        LeafSystem.__init__(self)
+        self._model, self._model_context = model, model.CreateDefaultContext()
+        eye = np.eye(N)
+        self._K = np.hstack([kp * eye, 0 * eye, -kp * eye, -kd * eye, -eye])
+        self._x = self.DeclareVectorInputPort("estimated_state", 2 * N)
+        self._xd = self.DeclareVectorInputPort("desired_state", 2 * N)
+        self.DeclareVectorOutputPort("actuation", N, self._calc, {self.all_input_ports_ticket()})
+
+    def _calc(self, context, output):
+        x = self._x.Eval(context)
+        self._model.SetPositionsAndVelocities(self._model_context, x)
+        g = self._model.CalcGravityGeneralizedForces(self._model_context)
+        output.SetFromVector(self._K.dot(np.concatenate((self._xd.Eval(context), x, g))))
+
+
+class _PythonFloorID(LeafSystem):
+    """Yardstick only: u = ID(q, v, q̈_d + Kp q̃ + Kd q̃̇) with the fewest pydrake calls."""
+
+    def __init__(self, model, kp, kd):
+        LeafSystem.__init__(self)
+        self._model, self._model_context = model, model.CreateDefaultContext()
+        self._forces = MultibodyForces(model)
+        eye = np.eye(N)
+        self._K = np.hstack([eye, kp * eye, kd * eye, -kp * eye, -kd * eye])
+        self._x = self.DeclareVectorInputPort("estimated_state", 2 * N)
+        self._xd = self.DeclareVectorInputPort("desired_state", 2 * N)
+        self._ad = self.DeclareVectorInputPort("desired_acceleration", N)
+        self.DeclareVectorOutputPort("actuation", N, self._calc, {self.all_input_ports_ticket()})
+
+    def _calc(self, context, output):
+        x = self._x.Eval(context)
+        self._model.SetPositionsAndVelocities(self._model_context, x)
+        self._model.CalcForceElementsContribution(self._model_context, self._forces)
+        y = self._K.dot(np.concatenate((self._ad.Eval(context), self._xd.Eval(context), x)))
+        output.SetFromVector(self._model.CalcInverseDynamics(self._model_context, y, self._forces))
+
+
 def _controller_ports(controller):
     if hasattr(controller, "get_output_port_actuation"):
         actuation = controller.get_output_port_actuation()
+    elif controller.HasOutputPort("actuation"):
+        actuation = controller.GetOutputPort("actuation")             # the yardsticks
     else:
         actuation = controller.get_output_port_control()          # Drake's InverseDynamicsController
-    ports = {"estimated_state": [controller.get_input_port_estimated_state()],
-             "desired_state": [controller.get_input_port_desired_state()],
+    ports = {"estimated_state": [controller.GetInputPort("estimated_state")],
+             "desired_state": [controller.GetInputPort("desired_state")],
              "actuation": actuation}
     if controller.HasInputPort("desired_acceleration"):
-        ports["desired_acceleration"] = [controller.get_input_port_desired_acceleration()]
+        ports["desired_acceleration"] = [controller.GetInputPort("desired_acceleration")]
     return ports
 
 
-def build(case: str, variant: str, time_step: float, rho: float):
-    """Return (diagram, plant, model) for one case and controller variant.
+# ---------------------------------------------------------------------- diagrams
+@dataclass
+class System:
+    """One closed loop; ``model`` is kept alive here (Drake's C++ controllers hold a reference)."""
 
-    The caller keeps ``model`` alive: Drake's C++ controllers hold it by reference only.
-    """
+    diagram: object
+    plant: object
+    model: object
+
+
+def build(case: str, variant: str, time_step: float, rho: float) -> System:
+    """The closed loop of one case and controller variant."""
     builder = DiagramBuilder()
     plant = builder.AddSystem(make_puma560_plant(time_step))
     if case == "pd_gravity":
         model = make_puma560_plant(viscous_friction=False)
-        if variant == "ours":
-            controller = PDGravityController(model, KP_PD, KD_PD)
+        if variant == "stateless_cpp":
+            ports = _StatelessPD(model, KP_PD, KD_PD).add_to(builder)
         else:
-            controller = JointStiffnessController(model, KP_PD * np.ones(N), KD_PD * np.ones(N))
-        ports = _controller_ports(builder.AddSystem(controller))
+            controller = {
+                "ours": lambda: PDGravityController(model, KP_PD, KD_PD),
+                "drake": lambda: JointStiffnessController(model, KP_PD * np.ones(N), KD_PD * np.ones(N)),
+                "python_floor": lambda: _PythonFloorPD(model, KP_PD, KD_PD),
+            }[variant]()
+            ports = _controller_ports(builder.AddSystem(controller))
         desired = builder.AddSystem(ConstantVectorSource(np.r_[Q_FINAL, np.zeros(N)]))
         desired_ports = {"desired_state": desired.get_output_port()}
     else:
         model = make_puma560_plant()
-        if variant == "ours" and case == "inverse_dynamics":
-            ports = _controller_ports(builder.AddSystem(InverseDynamicsController(model, KP_ID, KD_ID)))
-        elif variant == "ours":
-            ports = _controller_ports(builder.AddSystem(SlidingModeController(
-                model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3)))
-        elif variant == "drake":
-            ports = _controller_ports(builder.AddSystem(DrakeInverseDynamicsController(
-                model, KP_ID * np.ones(N), np.zeros(N), KD_ID * np.ones(N), True)))
-        else:
+        if variant == "stateless_cpp":
             ports = _StatelessInverseDynamics(model, KP_ID, KD_ID).add_to(builder)
+        else:
+            controller = {
+                ("inverse_dynamics", "ours"): lambda: InverseDynamicsController(model, KP_ID, KD_ID),
+                ("sliding_mode", "ours"): lambda: SlidingModeController(
+                    model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3),
+                ("inverse_dynamics", "python_floor"): lambda: _PythonFloorID(model, KP_ID, KD_ID),
+            }.get((case, variant), lambda: DrakeInverseDynamicsController(
+                model, KP_ID * np.ones(N), np.zeros(N), KD_ID * np.ones(N), True))()
+            ports = _controller_ports(builder.AddSystem(controller))
         source = builder.AddSystem(_trajectory().to_source())
         desired_ports = {"desired_state": source.GetOutputPort("desired_state"),
                          "desired_acceleration": source.GetOutputPort("desired_acceleration")}
@@ -143,62 +248,131 @@ def build(case: str, variant: str, time_step: float, rho: float):
         for port in ports[name]:
             builder.Connect(output, port)
     builder.Connect(ports["actuation"], plant.get_actuation_input_port())
-    return builder.Build(), plant, model
+    return System(builder.Build(), plant, model)
 
 
 def _trajectory():
     return jtraj(Q_INIT, Q_FINAL, np.linspace(0.0, 2.0, 201))
 
 
-def time_run(diagram, plant, model, duration: float):
-    simulator = Simulator(diagram)
-    simulator.get_mutable_integrator().set_target_accuracy(ACCURACY)
+# ---------------------------------------------------------------------- timing
+@dataclass
+class Run:
+    wall: float                  # s, Simulator.AdvanceTo only
+    cpu: float                   # s, CPU time of this thread during AdvanceTo
+    steps: int
+    derivative_evaluations: int
+    x: np.ndarray                # final plant state
+
+
+def time_run(system: System, duration: float) -> Run:
+    """Simulate ``duration`` s from q_init at rest with the report's simulator settings."""
+    simulator = Simulator(system.diagram)
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme=SETTINGS.integrator,
+                                         max_step_size=SETTINGS.max_step,
+                                         accuracy=SETTINGS.accuracy,
+                                         use_error_control=True,
+                                         target_realtime_rate=0.0,
+                                         publish_every_time_step=False), simulator)
     context = simulator.get_mutable_context()
+    plant = system.plant
     plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), np.r_[Q_INIT, np.zeros(N)])
     simulator.Initialize()
-    start = time.perf_counter()
+    gc.collect()
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
     simulator.AdvanceTo(duration)
-    elapsed = time.perf_counter() - start
-    x = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context))
-    return elapsed, simulator.get_num_steps_taken(), x
+    cpu, wall = time.thread_time() - cpu0, time.perf_counter() - wall0
+    return Run(wall, cpu, simulator.get_num_steps_taken(),
+               simulator.get_integrator().get_num_derivative_evaluations(),
+               plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context)))
+
+
+def _quartiles(values):
+    q1, q2, q3 = np.percentile(values, [25, 50, 75])
+    return q2, q1, q3
+
+
+def measure(systems: dict, duration: float, repeats: int) -> dict:
+    """Interleaved runs: {variant: [Run, ...]} with repeat r of every variant adjacent in time."""
+    variants = list(systems)
+    for v in variants:                                   # warm-up (first-call costs), untimed
+        time_run(systems[v], min(duration, 0.2))
+    runs = {v: [] for v in variants}
+    for r in range(repeats):
+        for v in (variants if r % 2 == 0 else variants[::-1]):
+            runs[v].append(time_run(systems[v], duration))
+    return runs
+
+
+def paired_ratios(runs: dict, variant: str, attribute: str = "wall") -> np.ndarray:
+    """ours / variant per repeat (runs of the same repeat were adjacent in time)."""
+    return np.array([getattr(a, attribute) / getattr(b, attribute)
+                     for a, b in zip(runs["ours"], runs[variant])])
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=3.0, help="simulated time per run [s]")
-    parser.add_argument("--repeats", type=int, default=5, help="runs per variant (median reported)")
+    parser.add_argument("--repeats", type=int, default=9, help="interleaved runs per variant")
+    parser.add_argument("--cases", default="pd_gravity,inverse_dynamics,sliding_mode",
+                        help="comma-separated subset of the cases")
     args = parser.parse_args(argv)
 
     traj = _trajectory()
     # ρ the uncertain Puma would need on this trajectory (the robot simulated here is nominal).
     rho = suggest_rho(make_puma560_plant(), make_uncertain_puma560_plant(), traj.q, traj.qd,
                       traj.qdd, kp=KP_ID, kd=KD_ID)
-    plans = [("pd_gravity", ("ours", "drake")),
-             ("inverse_dynamics", ("ours", "drake", "stateless_cpp")),
-             ("sliding_mode", ("ours", "drake", "stateless_cpp"))]
-    print(f"simulated {args.duration} s per run, median of {args.repeats}, RK3 accuracy {ACCURACY:g}")
-    print(f"{'case':18s} {'plant':10s} {'variant':14s} {'wall [s]':>9s} {'steps':>7s} "
-          f"{'ours/this':>9s} {'max|dx|':>9s}")
+    plans = {"pd_gravity": ("ours", "drake", "stateless_cpp", "python_floor"),
+             "inverse_dynamics": ("ours", "drake", "stateless_cpp", "python_floor"),
+             "sliding_mode": ("ours", "drake", "stateless_cpp")}
+    cases = [c for c in args.cases.split(",") if c]
+    unknown = set(cases) - set(plans)
+    if unknown:
+        parser.error(f"unknown case(s) {sorted(unknown)}; valid: {sorted(plans)}")
+
+    print(f"simulated {args.duration} s per run, {args.repeats} interleaved repeats; "
+          f"{SETTINGS.integrator}, accuracy {SETTINGS.accuracy:g}, max step {SETTINGS.max_step:g} s")
+    print("wall/cpu: median time of AdvanceTo; ratio: ours / this variant, median of the paired "
+          "ratios [quartiles]")
+    print(f"{'case':17s} {'plant':10s} {'variant':13s} {'wall [s]':>8s} {'cpu [s]':>8s} "
+          f"{'steps':>6s} {'f evals':>7s} {'wall ratio':>19s} {'cpu ratio':>9s} {'max|dx|':>8s}")
+    summary = []
     for time_step in (0.0, 1e-3):
         plant_name = "continuous" if time_step == 0.0 else "dt=1ms"
-        for case, variants in plans:
-            systems = {v: build(case, v, time_step, rho) for v in variants}
-            times = {v: [] for v in variants}
-            result = {}
-            for _ in range(args.repeats):
-                for v in variants:                       # interleaved against load drift
-                    elapsed, steps, x = time_run(*systems[v], args.duration)
-                    times[v].append(elapsed)
-                    result[v] = (steps, x)
-            median = {v: statistics.median(times[v]) for v in variants}
+        for case in cases:
+            variants = plans[case]
+            runs = measure({v: build(case, v, time_step, rho) for v in variants},
+                           args.duration, args.repeats)
             for v in variants:
+                last = runs[v][-1]
+                wall = statistics.median(r.wall for r in runs[v])
+                cpu = statistics.median(r.cpu for r in runs[v])
                 if v == "ours":
-                    ratio, dx = "", ""
+                    ratio, cpu_ratio, dx = "", "", ""
                 else:
-                    ratio = f"{median['ours'] / median[v]:.3f}"
-                    dx = f"{np.abs(result['ours'][1] - result[v][1]).max():.2e}"
-                print(f"{case:18s} {plant_name:10s} {v:14s} {median[v]:9.4f} {result[v][0]:7d} "
-                      f"{ratio:>9s} {dx:>9s}")
+                    m, q1, q3 = _quartiles(paired_ratios(runs, v))
+                    ratio = f"{m:.3f} [{q1:.3f}, {q3:.3f}]"
+                    cpu_ratio = f"{np.median(paired_ratios(runs, v, 'cpu')):.3f}"
+                    dx = f"{np.abs(runs['ours'][-1].x - last.x).max():.1e}"
+                print(f"{case:17s} {plant_name:10s} {v:13s} {wall:8.4f} {cpu:8.4f} "
+                      f"{last.steps:6d} {last.derivative_evaluations:7d} {ratio:>19s} "
+                      f"{cpu_ratio:>9s} {dx:>8s}")
+            builtin = "drake"
+            row = {"case": case, "plant": plant_name,
+                   "ours": _quartiles(paired_ratios(runs, builtin)),
+                   "ours_cpu": float(np.median(paired_ratios(runs, builtin, "cpu")))}
+            if "python_floor" in runs:
+                floor = np.array([f.wall / b.wall for f, b in zip(runs["python_floor"], runs[builtin])])
+                row["floor"] = _quartiles(floor)
+            summary.append(row)
+
+    print(f"\nsummary: wall-time ratio to Drake's built-in (median [quartiles]); target <= {TARGET}")
+    print(f"{'case':17s} {'plant':10s} {'ours':>22s} {'ours (cpu)':>10s} {'minimal Python':>22s}  target")
+    for row in summary:
+        m, q1, q3 = row["ours"]
+        floor = "" if "floor" not in row else "{:.3f} [{:.3f}, {:.3f}]".format(*row["floor"])
+        print(f"{row['case']:17s} {row['plant']:10s} {m:8.3f} [{q1:.3f}, {q3:.3f}] "
+              f"{row['ours_cpu']:10.3f} {floor:>22s}  {'met' if m <= TARGET else 'not met'}")
 
 
 if __name__ == "__main__":

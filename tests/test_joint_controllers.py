@@ -293,6 +293,47 @@ def test_one_controller_serves_several_contexts():
 
 # ---------------------------------------------------------------------- sampled (zero-order hold)
 @pytest.mark.parametrize("cls", [PDGravityController, InverseDynamicsController, SlidingModeController])
+def test_law_is_evaluated_once_per_integrator_derivative_evaluation(cls):
+    """One Python law evaluation per derivative evaluation (the actuation output's cache), and
+    the per-context model storage leaks nothing between contexts: a clone taken at t = 0 and
+    simulated after the original reaches exactly the original's final state."""
+    kwargs = {"rho": 3.0, "boundary_layer": 0.1} if cls is SlidingModeController else {}
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(make_two_link_arm())
+    controller = builder.AddSystem(cls(make_two_link_arm(), 50.0, 10.0, **kwargs))
+    builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
+    builder.Connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
+    desired = builder.AddSystem(TrajectorySource(PiecewisePolynomial(np.array([[0.5], [-0.4]])),
+                                                 output_derivative_order=1))
+    builder.Connect(desired.get_output_port(), controller.get_input_port_desired_state())
+    if controller.HasInputPort("desired_acceleration"):
+        zero = builder.AddSystem(TrajectorySource(PiecewisePolynomial(np.zeros((2, 1)))))
+        builder.Connect(zero.get_output_port(), controller.get_input_port_desired_acceleration())
+    diagram = builder.Build()
+    calls = []
+    law = controller._calc_generalized_force
+    controller._calc_generalized_force = lambda context, ws: calls.append(1) or law(context, ws)
+
+    simulator = Simulator(diagram)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-6)
+    context = simulator.get_mutable_context()
+    plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), [0.1, -0.2, 0.0, 0.0])
+    clone = context.Clone()
+    simulator.AdvanceTo(0.3)
+    evaluations = simulator.get_integrator().get_num_derivative_evaluations()
+    assert evaluations > 50
+    assert len(calls) == evaluations
+    x_final = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(context))
+    assert np.abs(x_final[:2] - [0.1, -0.2]).max() > 0.05           # it really moved
+
+    other = Simulator(diagram, clone)
+    other.get_mutable_integrator().set_target_accuracy(1e-6)
+    other.AdvanceTo(0.3)
+    np.testing.assert_array_equal(plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(clone)),
+                                  x_final)
+
+
+@pytest.mark.parametrize("cls", [PDGravityController, InverseDynamicsController, SlidingModeController])
 def test_sampled_controller_holds_actuation_between_samples(cls):
     arm = make_two_link_arm()
     Ts = 0.01

@@ -8,14 +8,36 @@ what the three joint-space laws (PD + gravity, inverse dynamics, sliding mode) s
 * validation of the model plant, of the gains and of the sample period;
 * the ports ``estimated_state`` (2n), ``desired_state`` (2n), the optional
   ``desired_acceleration`` (n) and ``actuation`` (n);
-* the model plant's context, kept in a **cache entry** that depends only on the
-  ``estimated_state`` input (as Drake's ``JointStiffnessController`` does), so one system
-  serves any number of contexts and the model's kinematics are computed once per new state;
+* the model plant's context, kept in a **cache entry** of each context (never on the
+  system), so one system serves any number of contexts; see "Evaluation cost" below;
 * the continuous (direct feedthrough) and the sampled (zero-order hold: discrete state,
   periodic discrete update, state output port) realisations of the same law;
 * the map from generalized forces to the actuation input, ``u = B⁻¹ τ``.
 
 A subclass only implements :meth:`ModelBasedController._calc_generalized_force`.
+
+Evaluation cost
+---------------
+A Python law pays for the callback from C++ into Python (a few µs: GIL, argument casts,
+the interpreter) and for every call from Python into pydrake or numpy (≈ 0.3-1 µs each),
+far more than for the arithmetic of a 6-joint law (``benchmarks/bench_joint_controllers.py``
+measures it).  So one evaluation of ``actuation`` is exactly **one** Python callback, the
+output's own calc, with the fewest pydrake calls the law allows (PD + gravity: read the two
+inputs, set the model state, ``CalcGravityGeneralizedForces``, write the output; inverse
+dynamics adds ``CalcForceElementsContribution`` and ``CalcInverseDynamics``):
+
+* The cache entry is per-context **scratch storage** (Drake's idiom for it, as in
+  ``LeafSystem``'s own scratch or a SceneGraph context held by a wrapper system:
+  ``ValueProducer.NoopCalc`` with prerequisite ``{nothing_ticket()}``).  Its value, a
+  :class:`ModelWorkspace`, is allocated once per context and never invalidated, so reading
+  it runs no Python calc.  The model state is written into it at the start of every
+  evaluation of the law, from the ``estimated_state`` input; the cache of the ``actuation``
+  output (prerequisites: all inputs) is what keeps the law from being re-evaluated when no
+  input changed, so the scratch can never be stale when it is read.  (A cache entry that
+  *depends on* ``estimated_state`` would need a second Python callback per new state, its
+  own calc, which costs more than the evaluation it saves.)
+* Vectors the law assembles live in the workspace too (``buffer``, ``tau``): nothing is
+  allocated per evaluation except the vectors pydrake returns.
 """
 
 from __future__ import annotations
@@ -72,29 +94,51 @@ def validate_model_plant(model_plant, name: str = "model_plant") -> int:
 class ModelWorkspace:
     """Per-context storage of a model-based controller, held in a cache entry.
 
+    Parameters
+    ----------
+    plant : pydrake.multibody.plant.MultibodyPlant
+        The model plant (shared, never copied).
+    plant_context : pydrake.systems.framework.Context
+        A context of ``plant`` owned by this workspace.
+    with_forces : bool
+        Whether to hold a ``MultibodyForces`` of ``plant``.
+    buffer_size : int
+        Size of the scratch vector ``buffer`` (0: none needed).
+
     Attributes
     ----------
     x : numpy.ndarray
-        The ``estimated_state`` ``[q; v]`` (2n) the entry was computed from.
+        The ``estimated_state`` ``[q; v]`` (2n) the model state was last set to.
     plant_context : pydrake.systems.framework.Context
         The model plant's context, its state set to ``x``.
     forces : pydrake.multibody.tree.MultibodyForces or None
         The model's force-element contribution at ``x`` (gravity, joint damping, any other
-        force element), or ``None`` if the controller does not need it.
+        force element) once the law has computed it, or ``None`` if the controller does not
+        need it.
+    buffer : numpy.ndarray
+        Scratch vector (``buffer_size``) in which a law stacks its operands.
+    tau : numpy.ndarray
+        Scratch vector (n) for the generalized force τ.
+    u : numpy.ndarray
+        Scratch vector (n) for the actuation input ``B⁻¹ τ`` when ``B ≠ I``.
     """
 
-    __slots__ = ("_plant", "x", "plant_context", "forces")
+    __slots__ = ("_plant", "x", "plant_context", "forces", "buffer", "tau", "u")
 
-    def __init__(self, plant, plant_context, with_forces: bool):
+    def __init__(self, plant, plant_context, with_forces: bool, buffer_size: int = 0):
         self._plant = plant
         self.x = np.zeros(plant.num_multibody_states())
         self.plant_context = plant_context
         self.forces = MultibodyForces(plant) if with_forces else None
+        self.buffer = np.zeros(buffer_size)
+        self.tau = np.zeros(plant.num_velocities())
+        self.u = np.zeros(plant.num_velocities())
 
     def __deepcopy__(self, memo):
         # Context cloning (Diagram.CreateDefaultContext, Context.Clone) deep-copies abstract
         # values; the model plant itself is shared, never copied.
-        copy = ModelWorkspace(self._plant, self.plant_context.Clone(), self.forces is not None)
+        copy = ModelWorkspace(self._plant, self.plant_context.Clone(), self.forces is not None,
+                              self.buffer.size)
         copy.x = self.x.copy()
         if self.forces is not None:
             self._plant.CalcForceElementsContribution(copy.plant_context, copy.forces)
@@ -117,24 +161,29 @@ class ModelBasedController(LeafSystem):
     use_desired_acceleration : bool
         Whether the law reads a ``desired_acceleration`` input port.
     with_force_elements : bool
-        Whether the cache entry also computes the model's force-element contribution
-        (gravity, joint damping, ...) for ``CalcInverseDynamics``.
+        Whether the workspace holds a ``MultibodyForces`` for the model's force-element
+        contribution (gravity, joint damping, ...), for ``CalcInverseDynamics``.
+    buffer_blocks : int
+        Size of the workspace's scratch vector ``buffer``, in blocks of n (0: none).
 
     Notes
     -----
-    Subclasses implement ``_calc_generalized_force(context, workspace, tau)``, which writes
-    the generalized force ``τ`` of the law into ``tau`` (shape (n,)); this base maps it to the
+    Subclasses implement ``_calc_generalized_force(context, workspace)``, which returns the
+    generalized force ``τ`` of the law (shape (n,); it may be ``workspace.tau`` or an array
+    pydrake returned).  When it is called, the model state in ``workspace.plant_context`` is
+    already set to ``workspace.x``, the ``estimated_state`` input.  This base maps τ to the
     actuation input, ``u = B⁻¹ τ`` with ``B = model_plant.MakeActuationMatrix()``.
     """
 
     def __init__(self, model_plant, *, period=None, use_desired_acceleration: bool,
-                 with_force_elements: bool):
+                 with_force_elements: bool, buffer_blocks: int = 0):
         LeafSystem.__init__(self)
         n = validate_model_plant(model_plant)
         self._plant = model_plant
         self._n = n
         self._period = None if period is None else check_positive("period", period)
         self._with_forces = bool(with_force_elements)
+        self._buffer_size = int(buffer_blocks) * n
 
         B = model_plant.MakeActuationMatrix()
         # The actuation input is in actuator order; τ = B u.  Skip the map when B = I.
@@ -145,10 +194,12 @@ class ModelBasedController(LeafSystem):
         self._desired_acceleration_port = (
             self.DeclareVectorInputPort("desired_acceleration", n) if use_desired_acceleration else None)
 
+        # Per-context scratch storage (see the module docstring): allocated once per context,
+        # never recomputed; the law writes the model state into it on every evaluation.
         self._workspace_cache = self.DeclareCacheEntry(
             "model_plant_context",
-            ValueProducer(allocate=self._allocate_workspace, calc=self._calc_workspace),
-            {self._estimated_state_port.ticket()})
+            ValueProducer(allocate=self._allocate_workspace, calc=ValueProducer.NoopCalc),
+            {self.nothing_ticket()})
 
         if self._period is None:
             self._actuation_port = self.DeclareVectorOutputPort(
@@ -205,32 +256,27 @@ class ModelBasedController(LeafSystem):
 
     # ------------------------------------------------------------------ cache entry
     def _allocate_workspace(self):
-        return AbstractValue.Make(
-            ModelWorkspace(self._plant, self._plant.CreateDefaultContext(), self._with_forces))
-
-    def _calc_workspace(self, context, abstract_value):
-        workspace = abstract_value.get_mutable_value()
-        workspace.x = x = self._estimated_state_port.Eval(context)
-        self._plant.SetPositionsAndVelocities(workspace.plant_context, x)
-        if self._with_forces:
-            self._plant.CalcForceElementsContribution(workspace.plant_context, workspace.forces)
+        return AbstractValue.Make(ModelWorkspace(
+            self._plant, self._plant.CreateDefaultContext(), self._with_forces, self._buffer_size))
 
     # ------------------------------------------------------------------ law evaluation
-    def _calc_generalized_force(self, context, workspace: ModelWorkspace, tau: np.ndarray):
-        """Write the law's generalized force into ``tau`` (n); ``workspace.x`` is ``[q; v]``."""
+    def _calc_generalized_force(self, context, workspace: ModelWorkspace) -> np.ndarray:
+        """Return the law's generalized force τ (n); the model state is set to ``workspace.x``."""
         raise NotImplementedError  # pragma: no cover  (abstract)
 
-    def _calc_actuation(self, context, out: np.ndarray):
-        workspace = self._workspace_cache.Eval(context)
+    def _calc_actuation(self, context) -> np.ndarray:
+        # This context's workspace (EvalAbstract(...).get_value() costs less than
+        # CacheEntry.Eval), its model state set to the estimated_state input.
+        workspace = self._workspace_cache.EvalAbstract(context).get_value()
+        workspace.x = x = self._estimated_state_port.Eval(context)
+        self._plant.SetPositionsAndVelocities(workspace.plant_context, x)
+        tau = self._calc_generalized_force(context, workspace)
         if self._B_inv is None:
-            self._calc_generalized_force(context, workspace, out)
-        else:
-            tau = np.empty(self._n)
-            self._calc_generalized_force(context, workspace, tau)
-            np.matmul(self._B_inv, tau, out=out)
+            return tau
+        return self._B_inv.dot(tau, out=workspace.u)
 
     def _calc_actuation_output(self, context, output: BasicVector):
-        self._calc_actuation(context, output.get_mutable_value())
+        output.SetFromVector(self._calc_actuation(context))
 
     def _update_actuation(self, context, discrete_state):
-        self._calc_actuation(context, discrete_state.get_mutable_vector(0).get_mutable_value())
+        discrete_state.set_value(0, self._calc_actuation(context))

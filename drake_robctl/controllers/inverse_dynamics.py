@@ -57,7 +57,8 @@ class InverseDynamicsController(ModelBasedController):
 
     def __init__(self, model_plant, kp, kd, *, period=None):
         ModelBasedController.__init__(self, model_plant, period=period,
-                                      use_desired_acceleration=True, with_force_elements=True)
+                                      use_desired_acceleration=True, with_force_elements=True,
+                                      buffer_blocks=5)
         self._kp = self._gain("kp", kp)
         self._kd = self._gain("kd", kd)
         # y = [I, Kp, Kd, -Kp, -Kd] [q̈_d; q_d; v_d; q; v]: one matrix-vector product.
@@ -74,7 +75,12 @@ class InverseDynamicsController(ModelBasedController):
         """Derivative gain matrix (n, n)."""
         return self._kd.copy()
 
-    def _calc_generalized_force(self, context, workspace, tau):
-        y = self._K_law @ np.concatenate((self._desired_acceleration_port.Eval(context),
-                                          self._desired_state_port.Eval(context), workspace.x))
-        tau[:] = self._plant.CalcInverseDynamics(workspace.plant_context, y, workspace.forces)
+    def _calc_generalized_force(self, context, workspace):
+        plant, plant_context, forces = self._plant, workspace.plant_context, workspace.forces
+        plant.CalcForceElementsContribution(plant_context, forces)
+        # y = K_law [q̈_d; q_d; v_d; q; v] (into workspace.tau), then one Newton-Euler pass.
+        stacked = np.concatenate((self._desired_acceleration_port.Eval(context),
+                                  self._desired_state_port.Eval(context), workspace.x),
+                                 out=workspace.buffer)
+        y = self._K_law.dot(stacked, out=workspace.tau)
+        return plant.CalcInverseDynamics(plant_context, y, forces)

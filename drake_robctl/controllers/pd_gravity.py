@@ -63,7 +63,8 @@ class PDGravityController(ModelBasedController):
 
     def __init__(self, model_plant, kp, kd, *, gravity_compensation=1.0, period=None):
         ModelBasedController.__init__(self, model_plant, period=period,
-                                      use_desired_acceleration=False, with_force_elements=False)
+                                      use_desired_acceleration=False, with_force_elements=False,
+                                      buffer_blocks=5)
         n = self._n
         self._kp = self._gain("kp", kp)
         self._kd = self._gain("kd", kd)
@@ -87,8 +88,10 @@ class PDGravityController(ModelBasedController):
         """Compensated fraction γ of the model's gravity torque."""
         return self._gamma
 
-    def _calc_generalized_force(self, context, workspace, tau):
-        tau_g = self._plant.CalcGravityGeneralizedForces(workspace.plant_context)
-        np.matmul(self._K_law,
-                  np.concatenate((self._desired_state_port.Eval(context), workspace.x, tau_g)),
-                  out=tau)
+    def _calc_generalized_force(self, context, workspace):
+        # u = K_law [q_d; v_d; q; v; τ_g]: two numpy calls, no allocation.
+        stacked = np.concatenate(
+            (self._desired_state_port.Eval(context), workspace.x,
+             self._plant.CalcGravityGeneralizedForces(workspace.plant_context)),
+            out=workspace.buffer)
+        return self._K_law.dot(stacked, out=workspace.tau)

@@ -124,7 +124,8 @@ class SlidingModeController(ModelBasedController):
 
     def __init__(self, model_plant, kp, kd, *, rho, P=1.0, boundary_layer=0.0, period=None):
         ModelBasedController.__init__(self, model_plant, period=period,
-                                      use_desired_acceleration=True, with_force_elements=True)
+                                      use_desired_acceleration=True, with_force_elements=True,
+                                      buffer_blocks=2)
         n = self._n
         self._kp = self._gain("kp", kp)
         self._kd = self._gain("kd", kd)
@@ -134,6 +135,8 @@ class SlidingModeController(ModelBasedController):
         self._Q = sliding_mode_lyapunov_matrix(self._kp, self._kd, self._P)
         self._K_state = np.hstack([self._kp, self._kd])
         self._DtQ = np.ascontiguousarray(self._Q[n:, :])  # z = Dᵀ Q ξ
+        # [K_p K_d; Dᵀ Q] ξ = [K_p q̃ + K_d q̃̇; z]: the law's two products of ξ in one.
+        self._K_xi = np.vstack([self._K_state, self._DtQ])
 
         error_tickets = {self._estimated_state_port.ticket(), self._desired_state_port.ticket()}
         self._sliding_variable_port = self.DeclareVectorOutputPort(
@@ -185,21 +188,32 @@ class SlidingModeController(ModelBasedController):
         """The robust acceleration :math:`w(z)` for a sliding variable ``z`` (n)."""
         return self._robust_term(as_vector("z", z, self._n))
 
-    def _robust_term(self, z: np.ndarray) -> np.ndarray:
+    def _robust_gain(self, z: np.ndarray) -> float:
+        """The scalar g of w = g z: ρ/‖z‖ outside the boundary layer, ρ/ε inside it."""
         norm = math.sqrt(z.dot(z))
         if norm >= self._epsilon:
-            return (self._rho / norm) * z if norm > 0.0 else np.zeros_like(z)  # ε = 0, z = 0
-        return (self._rho / self._epsilon) * z
+            return self._rho / norm if norm > 0.0 else 0.0   # ε = 0 and z = 0: w = 0
+        return self._rho / self._epsilon
 
-    def _calc_generalized_force(self, context, workspace, tau):
+    def _robust_term(self, z: np.ndarray) -> np.ndarray:
+        return self._robust_gain(z) * z
+
+    def _calc_generalized_force(self, context, workspace):
+        n = self._n
+        plant, plant_context, forces = self._plant, workspace.plant_context, workspace.forces
+        plant.CalcForceElementsContribution(plant_context, forces)
         xi = self._desired_state_port.Eval(context) - workspace.x
-        y = self._desired_acceleration_port.Eval(context) + self._K_state @ xi
-        y += self._robust_term(self._DtQ @ xi)
-        tau[:] = self._plant.CalcInverseDynamics(workspace.plant_context, y, workspace.forces)
+        products = self._K_xi.dot(xi, out=workspace.buffer)      # [K_p q̃ + K_d q̃̇; z]
+        y = np.add(self._desired_acceleration_port.Eval(context), products[:n], out=workspace.tau)
+        z = products[n:]
+        gain = self._robust_gain(z)
+        if gain != 0.0:
+            y += gain * z
+        return plant.CalcInverseDynamics(plant_context, y, forces)
 
     def _calc_sliding_variable(self, context, output: BasicVector):
         xi = self._desired_state_port.Eval(context) - self._estimated_state_port.Eval(context)
-        np.matmul(self._DtQ, xi, out=output.get_mutable_value())
+        output.SetFromVector(self._DtQ.dot(xi))
 
     def _calc_lyapunov_value(self, context, output: BasicVector):
         xi = self._desired_state_port.Eval(context) - self._estimated_state_port.Eval(context)
