@@ -7,6 +7,8 @@
     robctl run ID [--set k=v ...] [--out D]  run one experiment into D/ID
     robctl report [--out D] [--only ID ...]  run everything, write D/index.html
     robctl diagrams [--out D]                render every block scheme to D/*.svg
+    robctl sweep ID [--grid k=v1,v2] [--sample k=dist --samples N] [--scheduler ADDR]
+                                             parameter sweep / Monte-Carlo study on Dask
 """
 
 from __future__ import annotations
@@ -117,6 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="diagrams")
     p.add_argument("--only", nargs="+", metavar="NAME")
     p.set_defaults(func=_cmd_diagrams)
+    from .sweeps.cli import add_sweep_command
+
+    add_sweep_command(sub)
     return parser
 
 
@@ -131,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"robctl: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("robctl: interrupted (finished results are kept)", file=sys.stderr)
+        print("robctl: interrupted (finished runs are kept in the store)", file=sys.stderr)
         return 130
 
 
