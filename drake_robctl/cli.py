@@ -78,7 +78,8 @@ def _cmd_report(args) -> int:
     from .experiments.report import build_report
 
     rep = build_report(args.out, only=args.only, overrides=_parse_sets(args.set),
-                       resume=not args.force, animate=not args.no_animation)
+                       resume=not args.force, animate=not args.no_animation,
+                       studies=False if args.no_studies else None)
     held = sum(1 for c in rep.claims if c["holds"])
     print(f"wrote {rep.index}: {len(rep.results)} experiments, {len(rep.failures)} failed; "
           f"claims: {held} hold of {len(rep.claims)}")
@@ -114,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a parameter in every experiment that has it")
     p.add_argument("--force", action="store_true", help="re-run experiments already in --out")
     p.add_argument("--no-animation", action="store_true")
+    p.add_argument("--no-studies", action="store_true",
+                   help="skip the robustness studies (run by default in a full report)")
     p.set_defaults(func=_cmd_report)
     p = sub.add_parser("diagrams", help="render every block scheme as SVG with an index")
     p.add_argument("--out", default="diagrams")

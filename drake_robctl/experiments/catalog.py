@@ -20,6 +20,7 @@ MODULES: tuple[str, ...] = (
     "dob_siso",
     "dob_rectangle",
     "spbm",
+    "robustness_studies",
 )
 
 _loaded = False

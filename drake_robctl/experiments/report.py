@@ -24,10 +24,45 @@ class ReportResult:
     results: dict
     failures: dict
     claims: list
+    studies: dict
+
+
+def _run_studies(out: Path, progress: bool, failures: dict) -> dict:
+    from ..sweeps.engine import run_sweep
+    from ..sweeps.studies import studies
+
+    tables = {}
+    for study in studies():
+        try:
+            tables[study.id] = run_sweep(study.id, out=out / "studies" / study.id, progress=progress)
+        except KeyboardInterrupt:
+            raise
+        except Exception:
+            failures[f"study {study.id}"] = traceback.format_exc(limit=6)
+    return tables
+
+
+def _study_section(study_id: str, df, out: Path) -> str:
+    from ..sweeps.studies import get_study
+
+    e = html.escape
+    folder = out / "studies" / study_id
+    a = df.attrs
+    parts = [f"<h3 id='{e(study_id)}'>{e(study_id)}</h3><p>{e(get_study(study_id).description)}. "
+             f"{a.get('total', len(df))} rows ({a.get('failed', 0)} failed); table: "
+             f"<a href='studies/{e(study_id)}/results.csv'>results.csv</a>, "
+             f"<a href='studies/{e(study_id)}/summary.csv'>summary.csv</a>.</p>"]
+    for png in sorted((folder / "plots").glob("*.png")):
+        rel = os.path.relpath(png, out)
+        parts.append(f"<img src='{e(rel)}' title='{e(png.stem)}'>")
+    return "\n".join(parts)
 
 
 def judge_claims(metrics_by_id: dict) -> list[dict]:
-    """Evaluate every registered claim whose experiments all have metrics."""
+    """Evaluate every registered claim whose experiments (or studies) all have results.
+
+    ``metrics_by_id`` maps an experiment id to its metrics and a study id to its table.
+    """
     rows = []
     for claim in claims():
         row = {"id": claim.id, "source": claim.source, "claim": claim.text,
@@ -53,7 +88,7 @@ def _fmt(v) -> str:
     return html.escape(str(v))
 
 
-def _page(results: dict, failures: dict, claim_rows: list, out: Path) -> str:
+def _page(results: dict, failures: dict, claim_rows: list, out: Path, tables: dict) -> str:
     e = html.escape
     parts = [f"""<!doctype html><html><head><meta charset="utf-8">
 <title>drake_robctl reproduction report</title>
@@ -92,13 +127,16 @@ measured metrics.</p><h2>Claims</h2><table><tr><th>source</th><th>claim</th><th>
                          f"<figcaption>{e(fig.get('caption', ''))}</figcaption></figure>")
         if (Path(res.out_dir) / "animation.html").exists():
             parts.append(f"<p><a href='{e(rel)}/animation.html'>Meshcat animation</a></p>")
+    if tables:
+        parts.append("<h2>Robustness studies</h2>")
+        parts.extend(_study_section(sid, df, out) for sid, df in tables.items())
     parts.append("</body></html>")
     return "\n".join(parts)
 
 
 def build_report(out: str | Path = "report", *, only: list[str] | None = None,
                  overrides: dict | None = None, resume: bool = True, animate: bool = True,
-                 progress: bool = True) -> ReportResult:
+                 progress: bool = True, studies: bool | None = None) -> ReportResult:
     """Run every registered experiment (or ``only`` these) and write ``out/index.html``.
 
     Parameters
@@ -114,6 +152,9 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
         Skip experiments whose finished outputs with the same parameters are already in ``out``.
     animate, progress : bool
         Write animations; show a progress bar.
+    studies : bool, optional
+        Run the registered robustness studies (:mod:`drake_robctl.sweeps`, resumable) and show
+        their plots; default: only for a full report (no ``only``, no ``overrides``).
     """
     out = Path(out)
     chosen = [get_experiment(i) for i in only] if only else experiments()
@@ -130,8 +171,11 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
             raise
         except Exception:
             failures[exp.id] = traceback.format_exc(limit=6)
-    claim_rows = judge_claims({k: r.metrics for k, r in results.items()})
+    if studies is None:
+        studies = not only and not overrides
+    tables = _run_studies(out, progress, failures) if studies else {}
+    claim_rows = judge_claims({k: r.metrics for k, r in results.items()} | tables)
     atomic_write_json(out / "claims.json", claim_rows)
     atomic_write_json(out / "failures.json", failures)
-    index = atomic_write_text(out / "index.html", _page(results, failures, claim_rows, out))
-    return ReportResult(index, results, failures, claim_rows)
+    index = atomic_write_text(out / "index.html", _page(results, failures, claim_rows, out, tables))
+    return ReportResult(index, results, failures, claim_rows, tables)
