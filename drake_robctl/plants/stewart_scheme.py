@@ -21,8 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_robctl.controllers.mrac import MRACLegController, adaptation_rates
@@ -35,6 +34,7 @@ from drake_robctl.planners.stewart_paths import (CirclePath, HoldPath, VerticalP
 from drake_robctl.plants.stewart import (PAYLOAD_MASS, LegLengthSensor, PlatformPoseSensor,
                                          StewartPlantParameters, StewartPlatform, StringPayload,
                                          TimedPayload, add_stewart_platform)
+from drake_robctl.simulation import SimulationSettings, simulate
 from drake_robctl.validation import as_gain_matrix, check_positive
 
 __all__ = ["FIXED_GAINS", "nominal_leg_mass", "SPBMHandles", "make_path",
@@ -302,23 +302,21 @@ def run_spbm(controller: str = "adaptive", path="vertical", duration: float | No
     a0 = h.platform.pd_equilibrium_pose(a_des0, h.kp0) if start == "equilibrium" else a_des0
     h.platform.set_pose(plant_ctx, a0)
     h.observer.set_estimate(h.observer.GetMyMutableContextFromRoot(context), a0)
-    sim = Simulator(diagram, context)
     gap_t, gap = [], []
+
+    def record_gap(t, _duration):
+        gap_t.append(context.get_time())
+        gap.append(float(h.platform.constraint_gaps(plant_ctx).max()))
+
     if record_gaps:
-        next_t = [0.0]
-
-        def monitor(ctx):
-            if ctx.get_time() >= next_t[0] - 1e-12:
-                gap_t.append(ctx.get_time())
-                gap.append(float(h.platform.constraint_gaps(plant_ctx).max()))
-                next_t[0] += gap_period
-            return EventStatus.Succeeded()
-
-        sim.set_monitor(monitor)
+        record_gap(0.0, T)
     if h.visualizer is not None:
         h.visualizer.StartRecording()
-    sim.Initialize()
-    sim.AdvanceTo(T)
+    # chunked and guarded: a diverging run stops with the time it diverged (adaptive gains
+    # are state too, hence the generous bound)
+    simulate(diagram, T, context=context,
+             settings=SimulationSettings(state_bound=1e9, chunks=max(1, int(round(T / gap_period)))),
+             progress=record_gap if record_gaps else None)
     if h.visualizer is not None:
         h.visualizer.StopRecording()
         h.visualizer.PublishRecording()

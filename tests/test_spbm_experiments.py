@@ -1,0 +1,247 @@
+"""Experiments of document 002 §5 (Tables 1-2) on short runs: metrics, payload physics,
+claims, the Tables figure, the Fig. 5 schemes and the Stewart animation."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import Diagram
+
+from drake_robctl.experiments import spbm
+from drake_robctl.experiments.registry import ClaimResult, claims
+from drake_robctl.experiments.runner import run_experiment
+from drake_robctl.experiments.schemes import schemes
+from drake_robctl.kinematics.stewart import INCH, inverse_kinematics, pose_from_inches
+from drake_robctl.plants.stewart import StewartPlatform, add_stewart_platform
+
+# Short study cases.  Circle: the payload step moved to 0.5 s, 2 s of motion.  Vertical: the
+# block is lifted at z = 19.5 in instead of 17 in, so that the string goes taut ~2 s after
+# the start of the upward motion (the platform starts sagging ~0.22 in below z0 = 19.7 in).
+CIRCLE = {"duration": 2.0, "load_time": 0.5}
+VERTICAL = {"duration": 3.5, "lift_height_in": 19.5}
+CASE_OVERRIDES = {"spbm-circle-fixed": CIRCLE, "spbm-circle-adaptive": CIRCLE,
+                  "spbm-vertical-fixed": VERTICAL, "spbm-vertical-adaptive": VERTICAL}
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    return tmp_path_factory.mktemp("spbm_runs")
+
+
+@pytest.fixture(scope="module")
+def runs(out):
+    """The four study cases, short; figures only for the adaptive ones."""
+    return {eid: run_experiment(eid, over, out, animate=False, plots=eid.endswith("adaptive"))
+            for eid, over in CASE_OVERRIDES.items()}
+
+
+def _signals(run):
+    with np.load(run.out_dir / "signals.npz") as z:
+        return {k: z[k] for k in z.files}
+
+
+# ---------------------------------------------------------------------------- metrics
+def test_every_case_writes_the_table_metrics_finite_in_inches(runs):
+    for eid, run in runs.items():
+        kind = spbm.SPBM_EXPERIMENTS[eid][0]
+        names = spbm.VERTICAL_METRICS if kind == "vertical" else spbm.CIRCLE_METRICS
+        for k in names:
+            v = run.metrics[k]
+            assert v is not None and math.isfinite(v), (eid, k)
+            assert 0.0 <= v < 1.0, (eid, k, v)          # inches: a fraction of an inch
+            assert run.metrics[k.replace("_in", "_loaded_in")] is not None, (eid, k)
+        assert run.metrics["max_constraint_gap_m"] < 1e-5, eid      # closed chains hold
+        assert run.metrics["fk_all_converged"] == 1.0
+        assert run.metrics["max_fk_position_error_in"] < 1e-4       # FK of LDTs = true pose
+        assert run.metrics["max_tension_n"] == pytest.approx(15.0 * spbm.POUND * 9.81, rel=1e-3)
+        saved = json.loads((run.out_dir / "metrics.json").read_text())
+        assert saved["max_error_z_in"] == pytest.approx(run.metrics["max_error_z_in"])
+
+
+def test_both_controllers_start_with_the_same_sag_without_gravity_compensation(runs):
+    """Eq. (40) has no gravity term: both controllers start sagging (z grows downwards),
+    by the same amount since they start from the same PD equilibrium."""
+    sf, sa = _signals(runs["spbm-vertical-fixed"]), _signals(runs["spbm-vertical-adaptive"])
+    ez_f = (sf["desired_pose"][0, 2] - sf["estimated_pose"][0, 2]) / INCH
+    ez_a = (sa["desired_pose"][0, 2] - sa["estimated_pose"][0, 2]) / INCH
+    assert -0.4 < ez_f < -0.1
+    assert ez_a == pytest.approx(ez_f, abs=1e-9)
+
+
+def test_string_goes_taut_when_the_platform_passes_the_lift_height(runs):
+    for eid in ("spbm-vertical-fixed", "spbm-vertical-adaptive"):
+        s = _signals(runs[eid])
+        on = np.flatnonzero(s["tension"] > 0.0)
+        assert on.size > 50, eid                       # > 0.5 s lifted
+        # the string (2e4 N/m) takes up its stretch δ = mg/k = 3.34 mm (0.131 in) before the
+        # block leaves the table at the lift height: slack below z_lift + δ (z points down)
+        delta = 15.0 * spbm.POUND * 9.81 / 2.0e4 / INCH
+        z_on = s["pose"][on[0], 2] / INCH
+        assert 19.5 < z_on < 19.5 + delta, (eid, z_on)
+        assert np.all(s["pose"][s["tension"] == 0.0, 2] / INCH >= 19.5 + delta - 1e-9)
+        full = s["tension"] >= 15.0 * spbm.POUND * 9.81 * (1 - 1e-9)
+        assert np.all(s["pose"][full, 2] / INCH <= 19.5 + 1e-9)
+
+
+def test_payload_step_adds_sag_the_adaptive_gains_remove(runs):
+    """Fixed gains: the 15 lb step adds a constant error; MRAC: Kp grows and the loaded
+    error falls below the fixed one (circle, load at 0.5 s)."""
+    f, a = runs["spbm-circle-fixed"].metrics, runs["spbm-circle-adaptive"].metrics
+    s = _signals(runs["spbm-circle-fixed"])
+    ez = (s["desired_pose"][:, 2] - s["estimated_pose"][:, 2]) / INCH
+    t = s["t"]
+    assert ez[t > 1.5].mean() < ez[t < 0.5].mean() - 0.1     # > 0.1 in more sag when loaded
+    assert a["final_kp_ratio"] > 1.1
+    sa = _signals(runs["spbm-circle-adaptive"])
+    eza = (sa["desired_pose"][:, 2] - sa["estimated_pose"][:, 2]) / INCH
+    assert abs(eza[-1]) < 0.75 * abs(ez[-1])
+    assert a["avg_error_z_loaded_in"] < f["avg_error_z_loaded_in"]
+    assert a["alpha1"] > 0 and a["alpha2"] > 0
+    assert "alpha1" not in f
+
+
+def test_adaptive_run_logs_the_gain_diagonals_and_its_figures(runs):
+    run = runs["spbm-circle-adaptive"]
+    s = _signals(run)
+    assert s["kp_diag"].shape == (len(s["t"]), 6)
+    np.testing.assert_allclose(s["kp_diag"][0], 3887.8, rtol=1e-9)
+    assert np.mean(s["kp_final"].diagonal()) == pytest.approx(run.metrics["final_kp_diag_mean"])
+    files = {f["file"] for f in run.figures}
+    assert {"xy_path.png", "errors_xyz.png", "leg6_tracking.png", "leg6_error.png",
+            "gains.png", "payload.png", "table.png"} <= files
+    files_v = {f["file"] for f in runs["spbm-vertical-adaptive"].figures}
+    assert {"z_tracking.png", "z_error.png", "leg1_tracking.png", "leg1_error.png",
+            "gains.png"} <= files_v
+    assert all((run.out_dir / f).stat().st_size > 5000 for f in files)
+
+
+def test_no_payload_means_no_load_and_null_loaded_metrics(out):
+    r = run_experiment("spbm-circle-fixed", {"duration": 0.3, "payload_mass_lb": 0.0,
+                                             "load_time": 0.0}, out / "nopayload",
+                       animate=False, plots=False)
+    assert r.metrics["max_tension_n"] == 0.0
+    assert r.metrics["max_error_x_loaded_in"] is None
+    assert r.metrics["max_error_x_in"] is not None
+
+
+def test_bad_parameters_are_rejected_by_name(out):
+    with pytest.raises(ValueError, match="payload_mass_lb"):
+        run_experiment("spbm-vertical-fixed", {"payload_mass_lb": -1.0}, out / "bad")
+    with pytest.raises(ValueError, match="accel_time"):
+        run_experiment("spbm-circle-adaptive", {"duration": 0.1, "accel_time": 100.0},
+                       out / "bad", animate=False, plots=False)
+    with pytest.raises(ValueError, match="start"):
+        run_experiment("spbm-circle-fixed", {"start": "somewhere"}, out / "bad")
+
+
+# ---------------------------------------------------------------------------- tables
+def test_tables_experiment_shows_paper_beside_measured_and_reuses_runs(runs, out):
+    r = run_experiment("spbm-tables", {"duration": 1.0}, out, animate=False)
+    files = {f["file"] for f in r.figures}
+    assert files == {"table1.png", "table2.png"}
+    doc = json.loads((r.out_dir / "tables.json").read_text())
+    t1 = doc["tables"]["Table 1"]["z max [in]"]
+    assert (t1["paper_fixed"], t1["paper_adaptive"]) == (0.4990, 0.1880)
+    t2 = doc["tables"]["Table 2"]["x max [in]"]
+    assert (t2["paper_fixed"], t2["paper_adaptive"]) == (0.4370, 0.2930)
+    # nothing with duration 1 s and the default lift height / load time exists: all four ran
+    assert r.metrics["reused_runs"] == 0.0
+    assert t2["measured_fixed_loaded"] is None            # the payload step is at 10 s
+    csv_rows = (r.out_dir / "tables.csv").read_text().strip().splitlines()
+    assert len(csv_rows) == 1 + 4 + 8
+    # a finished case run with the same parameters is reused, with the same numbers
+    run_experiment("spbm-circle-adaptive", {"duration": 1.0}, out, animate=False, plots=False)
+    r2 = run_experiment("spbm-tables", {"duration": 1.0}, out, animate=False, plots=False)
+    assert r2.metrics["reused_runs"] == 1.0
+    for k, v in r.metrics.items():
+        if k != "reused_runs" and v is not None:
+            assert r2.metrics[k] == pytest.approx(v, rel=1e-9, abs=1e-12), k
+
+
+def test_paper_tables_as_transcribed():
+    for table, names in ((spbm.PAPER_TABLE1, spbm.VERTICAL_METRICS),
+                         (spbm.PAPER_TABLE2, spbm.CIRCLE_METRICS)):
+        assert set(table.rows) == set(names)
+        for fixed, adaptive in table.rows.values():
+            assert 0 < adaptive < fixed < 1        # the paper's adaptive errors are all smaller
+    assert spbm.PAPER_TABLE1.rows["max_error_z_in"] == (0.4990, 0.1880)
+    assert spbm.PAPER_TABLE2.rows["max_error_leg6_in"] == (0.6620, 0.1952)
+
+
+# ---------------------------------------------------------------------------- claims
+SPBM_CLAIMS = [c for c in claims() if c.source.startswith("002")]
+
+
+def test_claims_evaluate_on_measured_metrics(runs):
+    assert len(SPBM_CLAIMS) == 4 + 4 + 8
+    metrics = {eid: r.metrics for eid, r in runs.items()}
+    for claim in SPBM_CLAIMS:
+        res = claim.evaluate({e: metrics[e] for e in claim.experiments})
+        assert isinstance(res, ClaimResult) and isinstance(res.holds, bool), claim.id
+        assert res.measured, claim.id
+        if claim.id == "spbm-vertical-steady-state":       # needs the dwell at zf (t > 15.6 s)
+            assert "not judged" in res.measured and not res.holds
+        else:
+            assert " in " in res.measured and "nan" not in res.measured, claim.id
+
+
+def _claim(cid):
+    return next(c for c in SPBM_CLAIMS if c.id == cid)
+
+
+def test_vertical_claim_uses_the_half_of_fixed_criterion():
+    c = _claim("spbm-vertical-adaptive-beats-fixed")
+    base = {"max_error_z_loaded_in": 0.3, "avg_error_z_loaded_in": 0.2,
+            "time_of_max_error_z_s": 0.0}
+    m = lambda f, a: {"spbm-vertical-fixed": dict(base, max_error_z_in=f),  # noqa: E731
+                      "spbm-vertical-adaptive": dict(base, max_error_z_in=a)}
+    assert c.evaluate(m(0.499, 0.188)).holds
+    assert not c.evaluate(m(0.408, 0.215)).holds              # 0.53 > 0.5
+    assert not c.evaluate(m(0.408, None)).holds
+    assert "0.215" in c.evaluate(m(0.408, 0.215)).measured
+
+
+def test_table_pair_claims_judge_adaptive_below_fixed():
+    c = _claim("spbm-table2-max-error-leg6")
+    assert c.paper_value.startswith("0.1952")
+    ok = c.evaluate({"spbm-circle-fixed": {"max_error_leg6_in": 0.5},
+                     "spbm-circle-adaptive": {"max_error_leg6_in": 0.2}})
+    bad = c.evaluate({"spbm-circle-fixed": {"max_error_leg6_in": 0.2},
+                      "spbm-circle-adaptive": {"max_error_leg6_in": 0.5}})
+    assert ok.holds and not bad.holds
+
+
+# ---------------------------------------------------------------------------- schemes, animation
+def test_fig5_schemes_are_registered_and_build_the_bare_scheme():
+    by_name = {s.name: s for s in schemes()}
+    for name, ctrl in (("spbm_fig5_adaptive", "adaptive_pd"), ("spbm_fig5_fixed", "fixed_gain_pd")):
+        assert by_name[name].figure.startswith("002 Fig. 5")
+        d = by_name[name].build()
+        assert isinstance(d, Diagram)
+        names = {s.get_name() for s in d.GetSystems()}
+        assert {"cartesian_trajectory_planner", "spbm_inverse_kinematics", ctrl, "payload",
+                "ldt_sensors", "forward_kinematics"} <= names
+        assert not any(n.startswith("log_") for n in names)
+
+
+def test_animation_positions_satisfy_the_closed_chains_and_the_html_is_written(out):
+    poses = pose_from_inches([[0.0, 0.0, 19.7, 0.0, 0.0, 0.0], [3.0, -1.0, 17.0, 2.0, -3.0, 5.0]])
+    q = spbm.stewart_positions(poses)
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, _ = add_stewart_platform(builder, visual=False)
+    platform = StewartPlatform(plant)
+    ctx = plant.CreateDefaultContext()
+    for a, qk in zip(poses, q):
+        plant.SetPositions(ctx, qk)
+        assert platform.constraint_gaps(ctx).max() < 1e-12
+        np.testing.assert_allclose(platform.leg_lengths(ctx), inverse_kinematics(a), atol=1e-12)
+        np.testing.assert_allclose(platform.get_pose(ctx)[0], a, atol=1e-12)
+    r = run_experiment("spbm-circle-adaptive", {"duration": 0.6, "load_time": 0.2},
+                       out / "anim", animate=True, plots=False)
+    html = (r.out_dir / "animation.html").read_text()
+    assert len(html) > 10000 and "meshcat" in html.lower()
