@@ -265,6 +265,8 @@ def _client(workers: int | None, scheduler: str | None, n_tasks: int, timeout: f
     # a worker holds only the run it executes: no run waits behind another on a busy worker
     # while an idle one could take it, and a worker that dies takes no queued runs with it
     with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+        # pydrake installs a root log handler at INFO; keep the scheduler's chatter out of it
+        logging.getLogger("distributed").setLevel(logging.WARNING)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR,
                                # the scheduler's HTTP routes on a free port, not 8787
