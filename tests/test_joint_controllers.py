@@ -100,7 +100,6 @@ def closed_loop(plant_factory, controller_factory, x0, *, q_goal=None, traj=None
     builder = DiagramBuilder()
     plant = builder.AddSystem(plant_factory())
     controller = builder.AddSystem(controller_factory())
-    n = plant.num_positions()
     builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
     builder.Connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
     if traj is None:

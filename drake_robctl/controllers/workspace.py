@@ -43,7 +43,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, MultibodyForces
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_robctl.controllers._model import validate_model_plant
 from drake_robctl.validation import as_gain_matrix, check_finite, check_positive

@@ -247,8 +247,8 @@ def _pyramid_mesh(length: float, half_angle: float):
 
 
 def _tiles(surface, kind: str):
-    """Poses and sizes of TILES × TILES tiles (row-major over v, u) and each tile's grid cells."""
-    poses, sizes = [], []
+    """Poses and sizes of TILES × TILES tiles (row-major over v, u)."""
+    poses = []
     if kind == "plane":
         R = RotationMatrix(np.column_stack([surface.u_axis, surface.w_axis, surface.normal]))
         a = (np.arange(TILES) + 0.5) / TILES - 0.5

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 __all__ = ["add_sweep_command", "add_sweep_arguments"]
 
