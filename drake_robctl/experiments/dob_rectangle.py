@@ -65,6 +65,7 @@ from drake_robctl.experiments.common import JOINT_LABELS, joint_figure, save_pum
 from drake_robctl.experiments.registry import (
     Claim,
     ClaimResult,
+    claim_metric,
     Experiment,
     Parameter,
     register,
@@ -836,8 +837,7 @@ _NOT_SIGNIFICANTLY = 1.5
 
 
 def _m(m, exp, name):
-    value = m.get(exp, {}).get(name)
-    return float("nan") if value is None else float(value)
+    return claim_metric(m.get(exp, {}), name)
 
 
 def _fmt(x, unit="m"):

@@ -30,6 +30,7 @@ from drake_robctl.analysis import dob_sensitivity as ds
 from drake_robctl.experiments.registry import (
     Claim,
     ClaimResult,
+    claim_metric,
     Experiment,
     Parameter,
     register,
@@ -321,8 +322,7 @@ register(Experiment(
 # ----------------------------------------------------------------------------------------------
 
 def _get(metrics, exp, name):
-    value = metrics.get(exp, {}).get(name)
-    return float("nan") if value is None else float(value)
+    return claim_metric(metrics.get(exp, {}), name)
 
 
 def _claim_damping(m) -> ClaimResult:

@@ -18,7 +18,7 @@ from typing import Any
 __all__ = [
     "Parameter", "Experiment", "Claim", "ClaimResult", "UnknownExperimentError",
     "UnknownParameterError", "register", "register_claim", "get_experiment",
-    "experiments", "claims",
+    "experiments", "claims", "claim_metric",
 ]
 
 
@@ -179,6 +179,13 @@ class Claim:
     paper_value: str
     experiments: tuple[str, ...]
     evaluate: Callable[[Mapping[str, Mapping[str, float]]], ClaimResult]
+
+
+def claim_metric(metrics: Mapping[str, Any], name: str) -> float:
+    """A metric as a float for judging a claim: NaN when it is missing or null (not measured,
+    or a diverged run)."""
+    value = metrics.get(name)
+    return float("nan") if value is None else float(value)
 
 
 _EXPERIMENTS: dict[str, Experiment] = {}

@@ -73,8 +73,8 @@ from ..planners.stewart_paths import CirclePath, VerticalPath
 from ..plants.stewart import add_stewart_platform, StewartPlatform
 from ..plants.stewart_scheme import (FIXED_GAINS, build_spbm_diagram, default_adaptation_rates,
                                      run_spbm, spbm_metrics)
-from .registry import (Claim, ClaimResult, Experiment, Parameter, get_experiment, register,
-                       register_claim)
+from .registry import (Claim, ClaimResult, Experiment, Parameter, claim_metric, get_experiment,
+                       register, register_claim)
 from .runner import is_up_to_date, load_result
 from .schemes import BlockScheme, register_scheme
 
@@ -779,17 +779,12 @@ register(Experiment(
 
 
 # ---------------------------------------------------------------------------- claims
-def _num(m: dict, key: str) -> float:
-    v = m.get(key)
-    return float("nan") if v is None else float(v)
-
-
 def _judge_vertical(m) -> ClaimResult:
     f, a = m["spbm-vertical-fixed"], m["spbm-vertical-adaptive"]
-    zf, za = _num(f, "max_error_z_in"), _num(a, "max_error_z_in")
-    lf, la = _num(f, "max_error_z_loaded_in"), _num(a, "max_error_z_loaded_in")
-    gf, ga = _num(f, "avg_error_z_loaded_in"), _num(a, "avg_error_z_loaded_in")
-    ta = _num(a, "time_of_max_error_z_s")
+    zf, za = claim_metric(f, "max_error_z_in"), claim_metric(a, "max_error_z_in")
+    lf, la = claim_metric(f, "max_error_z_loaded_in"), claim_metric(a, "max_error_z_loaded_in")
+    gf, ga = claim_metric(f, "avg_error_z_loaded_in"), claim_metric(a, "avg_error_z_loaded_in")
+    ta = claim_metric(a, "time_of_max_error_z_s")
     holds = bool(math.isfinite(zf) and math.isfinite(za) and za <= 0.5 * zf)
     return ClaimResult(
         f"max |z error| {za:.3f} in (adaptive) vs {zf:.3f} in (fixed), ratio {za / zf:.2f} "
@@ -808,9 +803,9 @@ register_claim(Claim(
 
 def _judge_circle(m) -> ClaimResult:
     f, a = m["spbm-circle-fixed"], m["spbm-circle-adaptive"]
-    xf, xa = _num(f, "max_error_x_in"), _num(a, "max_error_x_in")
-    lf, la = _num(f, "max_error_x_loaded_in"), _num(a, "max_error_x_loaded_in")
-    rf, ra = _num(f, "max_radial_error_loaded_in"), _num(a, "max_radial_error_loaded_in")
+    xf, xa = claim_metric(f, "max_error_x_in"), claim_metric(a, "max_error_x_in")
+    lf, la = claim_metric(f, "max_error_x_loaded_in"), claim_metric(a, "max_error_x_loaded_in")
+    rf, ra = claim_metric(f, "max_radial_error_loaded_in"), claim_metric(a, "max_radial_error_loaded_in")
     return ClaimResult(
         f"max |x error| {xa:.3f} in (adaptive) vs {xf:.3f} in (fixed); payload on: "
         f"{la:.3f} vs {lf:.3f} in; largest radial deviation from the circle with the payload "
@@ -828,7 +823,7 @@ register_claim(Claim(
 
 def _judge_off_track(m) -> ClaimResult:
     f, a = m["spbm-circle-fixed"], m["spbm-circle-adaptive"]
-    rf, ra = _num(f, "max_radial_error_loaded_in"), _num(a, "max_radial_error_loaded_in")
+    rf, ra = claim_metric(f, "max_radial_error_loaded_in"), claim_metric(a, "max_radial_error_loaded_in")
     return ClaimResult(
         f"largest radial deviation with the payload on: {rf:.3f} in (fixed) vs {ra:.3f} in "
         f"(adaptive), R = 3 in",
@@ -846,8 +841,8 @@ register_claim(Claim(
 
 
 def _judge_steady(m) -> ClaimResult:
-    sf = _num(m["spbm-vertical-fixed"], "steady_error_z_loaded_in")
-    sa = _num(m["spbm-vertical-adaptive"], "steady_error_z_loaded_in")
+    sf = claim_metric(m["spbm-vertical-fixed"], "steady_error_z_loaded_in")
+    sa = claim_metric(m["spbm-vertical-adaptive"], "steady_error_z_loaded_in")
     if not (math.isfinite(sf) and math.isfinite(sa)):
         return ClaimResult("no loaded dwell at zf in these runs (too short): not judged", False)
     return ClaimResult(
@@ -866,9 +861,9 @@ register_claim(Claim(
 
 def _pair_judge(kind: str, key: str):
     def judge(m) -> ClaimResult:
-        f, a = _num(m[f"spbm-{kind}-fixed"], key), _num(m[f"spbm-{kind}-adaptive"], key)
+        f, a = claim_metric(m[f"spbm-{kind}-fixed"], key), claim_metric(m[f"spbm-{kind}-adaptive"], key)
         kl = key.replace("_in", "_loaded_in")
-        lf, la = _num(m[f"spbm-{kind}-fixed"], kl), _num(m[f"spbm-{kind}-adaptive"], kl)
+        lf, la = claim_metric(m[f"spbm-{kind}-fixed"], kl), claim_metric(m[f"spbm-{kind}-adaptive"], kl)
         return ClaimResult(f"{a:.4f} in (adaptive) vs {f:.4f} in (fixed); payload on: "
                            f"{la:.4f} vs {lf:.4f} in",
                            bool(math.isfinite(f) and math.isfinite(a) and a < f))
