@@ -121,6 +121,15 @@ def _unit(name: str, v) -> np.ndarray:
     return v / n
 
 
+def _perpendicular_unit(name: str, v, axis: np.ndarray, axis_name: str) -> np.ndarray:
+    """``v`` with its component along the unit ``axis`` removed, normalised."""
+    v = as_vector(name, v, 3)
+    v = v - axis * (axis @ v)
+    if np.linalg.norm(v) < 1e-9:
+        raise ValueError(f"{name} must not be parallel to the {axis_name}")
+    return v / np.linalg.norm(v)
+
+
 def _check_half_angle(half_angle) -> float:
     a = float(half_angle)
     if not (0.0 < a < 0.5 * math.pi):
@@ -202,11 +211,7 @@ class PlanarPatch:
     def __post_init__(self):
         c = as_vector("centre", self.centre, 3)
         n = _unit("normal", self.normal)
-        u = as_vector("u_axis", self.u_axis, 3)
-        u = u - n * (n @ u)
-        if np.linalg.norm(u) < 1e-9:
-            raise ValueError("u_axis must not be parallel to the normal")
-        u = u / np.linalg.norm(u)
+        u = _perpendicular_unit("u_axis", self.u_axis, n, "normal")
         object.__setattr__(self, "centre", c)
         object.__setattr__(self, "normal", n)
         object.__setattr__(self, "u_axis", u)
@@ -287,11 +292,7 @@ class CylindricalPatch:
     def __post_init__(self):
         c = as_vector("axis_point", self.axis_point, 3)
         a = _unit("axis", self.axis)
-        e1 = as_vector("reference", self.reference, 3)
-        e1 = e1 - a * (a @ e1)
-        if np.linalg.norm(e1) < 1e-9:
-            raise ValueError("reference must not be parallel to the axis")
-        e1 = e1 / np.linalg.norm(e1)
+        e1 = _perpendicular_unit("reference", self.reference, a, "axis")
         object.__setattr__(self, "axis_point", c)
         object.__setattr__(self, "axis", a)
         object.__setattr__(self, "reference", e1)
