@@ -50,6 +50,12 @@ Cases
     same two references (it costs one inverse-dynamics pass plus the robust term; its law
     differs by w, which stays small here because the simulated robot is the nominal one).
 
+``python_callback`` (in the first two cases)
+    Drake's built-in plus a Python ``LeafSystem`` that reads ``estimated_state`` and outputs
+    zeros, added to the built-in's actuation by an ``Adder``: the same law, plus exactly one
+    call from C++ into Python per evaluation that does nothing.  It is the lower bound of any
+    Python ``LeafSystem`` in this diagram; if it misses a target ratio, so does every Python law.
+
 ``python_floor`` (in the first two cases)
     The same law as a *minimal* Python ``LeafSystem``: no validation, no B⁻¹ map, the model
     context held on the system (which this package's style forbids: it is not per-context),
@@ -184,6 +190,29 @@ class _PythonFloorID(LeafSystem):
         output.SetFromVector(self._model.CalcInverseDynamics(self._model_context, y, self._forces))
 
 
+class _ZeroCallback(LeafSystem):
+    """Yardstick only: a Python output that depends on the state and is always zero."""
+
+    def __init__(self):
+        LeafSystem.__init__(self)
+        self._zero = np.zeros(N)
+        self.DeclareVectorInputPort("estimated_state", 2 * N)
+        self.DeclareVectorOutputPort("zero", N, self._calc, {self.all_input_ports_ticket()})
+
+    def _calc(self, context, output):
+        output.SetFromVector(self._zero)
+
+
+def _with_python_callback(builder, ports):
+    """``ports`` of a controller, its actuation plus the output of a :class:`_ZeroCallback`."""
+    zero = builder.AddSystem(_ZeroCallback())
+    total = builder.AddSystem(Adder(2, N))
+    builder.Connect(ports["actuation"], total.get_input_port(0))
+    builder.Connect(zero.get_output_port(), total.get_input_port(1))
+    return {**ports, "estimated_state": ports["estimated_state"] + [zero.get_input_port()],
+            "actuation": total.get_output_port()}
+
+
 def _controller_ports(controller):
     if hasattr(controller, "get_output_port_actuation"):
         actuation = controller.get_output_port_actuation()
@@ -221,9 +250,13 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
             controller = {
                 "ours": lambda: PDGravityController(model, KP_PD, KD_PD),
                 "drake": lambda: JointStiffnessController(model, KP_PD * np.ones(N), KD_PD * np.ones(N)),
+                "python_callback": lambda: JointStiffnessController(model, KP_PD * np.ones(N),
+                                                                    KD_PD * np.ones(N)),
                 "python_floor": lambda: _PythonFloorPD(model, KP_PD, KD_PD),
             }[variant]()
             ports = _controller_ports(builder.AddSystem(controller))
+            if variant == "python_callback":
+                ports = _with_python_callback(builder, ports)
         desired = builder.AddSystem(ConstantVectorSource(np.r_[Q_FINAL, np.zeros(N)]))
         desired_ports = {"desired_state": desired.get_output_port()}
     else:
@@ -239,6 +272,8 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
             }.get((case, variant), lambda: DrakeInverseDynamicsController(
                 model, KP_ID * np.ones(N), np.zeros(N), KD_ID * np.ones(N), True))()
             ports = _controller_ports(builder.AddSystem(controller))
+            if variant == "python_callback":
+                ports = _with_python_callback(builder, ports)
         source = builder.AddSystem(_trajectory().to_source())
         desired_ports = {"desired_state": source.GetOutputPort("desired_state"),
                          "desired_acceleration": source.GetOutputPort("desired_acceleration")}
@@ -322,8 +357,9 @@ def main(argv=None):
     # ρ the uncertain Puma would need on this trajectory (the robot simulated here is nominal).
     rho = suggest_rho(make_puma560_plant(), make_uncertain_puma560_plant(), traj.q, traj.qd,
                       traj.qdd, kp=KP_ID, kd=KD_ID)
-    plans = {"pd_gravity": ("ours", "drake", "stateless_cpp", "python_floor"),
-             "inverse_dynamics": ("ours", "drake", "stateless_cpp", "python_floor"),
+    plans = {"pd_gravity": ("ours", "drake", "stateless_cpp", "python_floor", "python_callback"),
+             "inverse_dynamics": ("ours", "drake", "stateless_cpp", "python_floor",
+                                  "python_callback"),
              "sliding_mode": ("ours", "drake", "stateless_cpp")}
     cases = [c for c in args.cases.split(",") if c]
     unknown = set(cases) - set(plans)
@@ -361,18 +397,24 @@ def main(argv=None):
             row = {"case": case, "plant": plant_name,
                    "ours": _quartiles(paired_ratios(runs, builtin)),
                    "ours_cpu": float(np.median(paired_ratios(runs, builtin, "cpu")))}
-            if "python_floor" in runs:
-                floor = np.array([f.wall / b.wall for f, b in zip(runs["python_floor"], runs[builtin])])
-                row["floor"] = _quartiles(floor)
+            for yardstick in ("python_floor", "python_callback"):
+                if yardstick in runs:
+                    row[yardstick] = _quartiles(np.array(
+                        [f.wall / b.wall for f, b in zip(runs[yardstick], runs[builtin])]))
             summary.append(row)
 
     print(f"\nsummary: wall-time ratio to Drake's built-in (median [quartiles]); target <= {TARGET}")
-    print(f"{'case':17s} {'plant':10s} {'ours':>22s} {'ours (cpu)':>10s} {'minimal Python':>22s}  target")
+    print("(minimal Python: python_floor / built-in; empty callback: python_callback / built-in, "
+          "the least any Python LeafSystem adds)")
+    print(f"{'case':17s} {'plant':10s} {'ours':>22s} {'ours (cpu)':>10s} {'minimal Python':>22s} "
+          f"{'empty callback':>22s}  target")
     for row in summary:
         m, q1, q3 = row["ours"]
-        floor = "" if "floor" not in row else "{:.3f} [{:.3f}, {:.3f}]".format(*row["floor"])
+        yardsticks = ["" if key not in row else "{:.3f} [{:.3f}, {:.3f}]".format(*row[key])
+                      for key in ("python_floor", "python_callback")]
         print(f"{row['case']:17s} {row['plant']:10s} {m:8.3f} [{q1:.3f}, {q3:.3f}] "
-              f"{row['ours_cpu']:10.3f} {floor:>22s}  {'met' if m <= TARGET else 'not met'}")
+              f"{row['ours_cpu']:10.3f} {yardsticks[0]:>22s} {yardsticks[1]:>22s}  "
+              f"{'met' if m <= TARGET else 'not met'}")
 
 
 if __name__ == "__main__":
