@@ -50,6 +50,15 @@ Cases
     same two references (it costs one inverse-dynamics pass plus the robust term; its law
     differs by w, which stays small here because the simulated robot is the nominal one).
 
+``ours_blocks`` (inverse dynamics and sliding mode)
+    The same laws as this package's block schemes of Figs. 3.2 and 4.2
+    (:func:`~drake_robctl.experiments.joint_control.build_inverse_dynamics_controller_diagram`,
+    :func:`~drake_robctl.experiments.joint_control.build_sliding_mode_controller_diagram`):
+    Diagrams of Drake's C++ blocks (``InverseDynamics``, ``MatrixGain``, ``Adder``, a
+    ``SymbolicVectorSystem`` for w(z)), no Python at run time.  They are not the
+    ``LeafSystem`` controllers the acceptance ratio is about; the row shows what a user who
+    needs speed gets from the block-scheme realization.
+
 ``python_callback`` (in the first two cases)
     Drake's built-in plus a Python ``LeafSystem`` that reads ``estimated_state`` and outputs
     zeros, added to the built-in's actuation by an ``Adder``: the same law, plus exactly one
@@ -86,6 +95,10 @@ from drake_robctl.controllers import (
     PDGravityController,
     SlidingModeController,
     suggest_rho,
+)
+from drake_robctl.experiments.joint_control import (
+    build_inverse_dynamics_controller_diagram,
+    build_sliding_mode_controller_diagram,
 )
 from drake_robctl.planners import jtraj
 from drake_robctl.plants.puma560 import make_puma560_plant, make_uncertain_puma560_plant
@@ -217,7 +230,7 @@ def _controller_ports(controller):
     if hasattr(controller, "get_output_port_actuation"):
         actuation = controller.get_output_port_actuation()
     elif controller.HasOutputPort("actuation"):
-        actuation = controller.GetOutputPort("actuation")             # the yardsticks
+        actuation = controller.GetOutputPort("actuation")     # yardsticks, block schemes
     else:
         actuation = controller.get_output_port_control()          # Drake's InverseDynamicsController
     ports = {"estimated_state": [controller.GetInputPort("estimated_state")],
@@ -269,6 +282,10 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
                 ("sliding_mode", "ours"): lambda: SlidingModeController(
                     model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3),
                 ("inverse_dynamics", "python_floor"): lambda: _PythonFloorID(model, KP_ID, KD_ID),
+                ("inverse_dynamics", "ours_blocks"): lambda: build_inverse_dynamics_controller_diagram(
+                    model, KP_ID, KD_ID),
+                ("sliding_mode", "ours_blocks"): lambda: build_sliding_mode_controller_diagram(
+                    model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3),
             }.get((case, variant), lambda: DrakeInverseDynamicsController(
                 model, KP_ID * np.ones(N), np.zeros(N), KD_ID * np.ones(N), True))()
             ports = _controller_ports(builder.AddSystem(controller))
@@ -359,8 +376,8 @@ def main(argv=None):
                       traj.qdd, kp=KP_ID, kd=KD_ID)
     plans = {"pd_gravity": ("ours", "drake", "stateless_cpp", "python_floor", "python_callback"),
              "inverse_dynamics": ("ours", "drake", "stateless_cpp", "python_floor",
-                                  "python_callback"),
-             "sliding_mode": ("ours", "drake", "stateless_cpp")}
+                                  "python_callback", "ours_blocks"),
+             "sliding_mode": ("ours", "drake", "stateless_cpp", "ours_blocks")}
     cases = [c for c in args.cases.split(",") if c]
     unknown = set(cases) - set(plans)
     if unknown:

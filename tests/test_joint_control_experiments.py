@@ -102,6 +102,39 @@ def test_controller_block_diagrams_compute_the_library_laws(eps):
     assert (np.linalg.norm(z) < eps) == (eps == 10.0)      # inside / outside the layer both tested
 
 
+def test_controller_block_diagrams_close_the_loop_like_the_leaf_controllers():
+    """Figs. 3.2 and 4.2 simulated beside the continuous, uncertain Puma move it like the leaves.
+
+    The run starts 0.01 rad off the trajectory, so ‖z‖ is first outside the boundary layer
+    and then inside it: both branches of w(z) act.  (A stateless ``SymbolicVectorSystem`` in
+    the sliding-mode scheme used to abort the process here.)
+    """
+    model = make_puma560_plant()
+    trajectory = ch3.chapter3_trajectory()
+    x0 = np.r_[np.array(ch3.Q_INIT) - 0.01, np.zeros(6)]
+    gains = dict(kp=400.0, kd=20.0)
+    smc = dict(rho=5.0, P=1.0, boundary_layer=1e-3)
+    pairs = [(InverseDynamicsController(model, **gains),
+              jc.build_inverse_dynamics_controller_diagram(model, **gains)),
+             (SlidingModeController(model, **gains, **smc),
+              jc.build_sliding_mode_controller_diagram(model, **gains, **smc))]
+    for leaf, blocks in pairs:
+        leaf_run, blocks_run = (
+            jc.simulate_joint_control(
+                jc.build_joint_control_diagram(trajectory, controller, model_plant=model,
+                                               perturbation=jc.link2_perturbation(1.2, 1.3),
+                                               controller_name="controller"),
+                0.3, initial_state=x0)
+            for controller in (leaf, blocks))
+        np.testing.assert_allclose(blocks_run.q, leaf_run.q, atol=1e-9)
+        np.testing.assert_allclose(blocks_run.actuation, leaf_run.actuation, rtol=1e-6, atol=1e-6)
+        if leaf_run.sliding_variable is not None:
+            z_norm = np.linalg.norm(leaf_run.sliding_variable, axis=1)
+            assert (z_norm > smc["boundary_layer"]).any() and (z_norm < smc["boundary_layer"]).any()
+            np.testing.assert_allclose(blocks_run.lyapunov_value, leaf_run.lyapunov_value,
+                                       rtol=1e-6, atol=1e-12)
+
+
 def test_every_scheme_of_chapters_2_to_4_is_registered_with_its_figure():
     figures = {s.name: s.figure for s in schemes()}
     expected = {"pd_gravity_linear": "001 §2.2", "pd_gravity_circular": "001 §2.3",

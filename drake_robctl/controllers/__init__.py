@@ -5,7 +5,9 @@ Joint space (document 001, ch. 2-4), each holding a model ``MultibodyPlant`` as 
 * :class:`PDGravityController`: PD + (partial) gravity compensation.
 * :class:`InverseDynamicsController`: computed torque.
 * :class:`SlidingModeController`: robust sliding mode (Lyapunov redesign), with
-  :func:`suggest_rho` / :func:`uncertainty_eta` to choose its robust gain.
+  :func:`suggest_rho` / :func:`uncertainty_eta` to choose its robust gain;
+  :class:`RobustCompensation` and :class:`QuadraticForm` are its two nonlinear blocks for the
+  block-scheme drawing of Fig. 4.2.
 
 Workspace (document 001, ch. 5):
 
@@ -36,6 +38,7 @@ from drake_robctl.controllers.ik_joint_scheme import (
 )
 from drake_robctl.controllers.mrac import MRACLegController
 from drake_robctl.controllers.pd_gravity import PDGravityController
+from drake_robctl.controllers.sliding_mode_blocks import QuadraticForm, RobustCompensation
 from drake_robctl.controllers.stewart_pd import LegPDController
 from drake_robctl.controllers.sliding_mode import (
     SlidingModeController,
@@ -61,6 +64,8 @@ __all__ = [
     "sliding_mode_lyapunov_matrix",
     "suggest_rho",
     "uncertainty_eta",
+    "RobustCompensation",
+    "QuadraticForm",
     "DecentralizedDOBController",
     "orientation_error",
     "ORIENTATION_REPRESENTATIONS",

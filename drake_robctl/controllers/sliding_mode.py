@@ -12,7 +12,33 @@ from pydrake.systems.framework import BasicVector
 from drake_robctl.controllers._model import ModelBasedController, validate_model_plant
 from drake_robctl.validation import as_gain_matrix, as_vector, check_positive
 
-__all__ = ["SlidingModeController", "sliding_mode_lyapunov_matrix", "uncertainty_eta", "suggest_rho"]
+__all__ = ["SlidingModeController", "sliding_mode_lyapunov_matrix", "robust_gain", "uncertainty_eta",
+           "suggest_rho"]
+
+
+def robust_gain(z: np.ndarray, rho: float, epsilon: float) -> float:
+    r"""The scalar g of the robust term :math:`w = g\,z` of the sliding-mode law.
+
+    .. math::
+
+        g = \begin{cases} \rho / \lVert z \rVert & \lVert z \rVert \ge \varepsilon \\
+                          \rho / \varepsilon & \lVert z \rVert < \varepsilon \end{cases}
+
+    and g = 0 for ε = 0 and z = 0 exactly (pure switching has w(0) = 0).
+
+    Parameters
+    ----------
+    z : numpy.ndarray (n,)
+        Sliding variable :math:`z = D^T Q \xi`.
+    rho : float
+        Robust gain ρ > 0 (not checked here: the callers validate it once).
+    epsilon : float
+        Boundary-layer width ε ≥ 0.
+    """
+    norm = math.sqrt(z.dot(z))
+    if norm >= epsilon:
+        return rho / norm if norm > 0.0 else 0.0   # ε = 0 and z = 0: w = 0
+    return rho / epsilon
 
 
 def sliding_mode_lyapunov_matrix(kp, kd, P) -> np.ndarray:
@@ -188,15 +214,8 @@ class SlidingModeController(ModelBasedController):
         """The robust acceleration :math:`w(z)` for a sliding variable ``z`` (n)."""
         return self._robust_term(as_vector("z", z, self._n))
 
-    def _robust_gain(self, z: np.ndarray) -> float:
-        """The scalar g of w = g z: ρ/‖z‖ outside the boundary layer, ρ/ε inside it."""
-        norm = math.sqrt(z.dot(z))
-        if norm >= self._epsilon:
-            return self._rho / norm if norm > 0.0 else 0.0   # ε = 0 and z = 0: w = 0
-        return self._rho / self._epsilon
-
     def _robust_term(self, z: np.ndarray) -> np.ndarray:
-        return self._robust_gain(z) * z
+        return robust_gain(z, self._rho, self._epsilon) * z
 
     def _calc_generalized_force(self, context, workspace):
         n = self._n
@@ -206,7 +225,7 @@ class SlidingModeController(ModelBasedController):
         products = self._K_xi.dot(xi, out=workspace.buffer)      # [K_p q̃ + K_d q̃̇; z]
         y = np.add(self._desired_acceleration_port.Eval(context), products[:n], out=workspace.tau)
         z = products[n:]
-        gain = self._robust_gain(z)
+        gain = robust_gain(z, self._rho, self._epsilon)
         if gain != 0.0:
             y += gain * z
         return plant.CalcInverseDynamics(plant_context, y, forces)

@@ -21,9 +21,12 @@ like the Simulink one:
 
 :func:`build_inverse_dynamics_controller_diagram` (Fig. 3.2) and
 :func:`build_sliding_mode_controller_diagram` (Fig. 4.2) draw the controllers' insides from
-Drake primitives (``Adder``, ``Gain``, ``MatrixGain``, ``SymbolicVectorSystem`` and Drake's
-``InverseDynamics``); they compute the same laws as the library's leaf systems (the tests
-check it), which the experiments use because they are faster and can be sampled.
+Drake primitives (``Adder``, ``Gain``, ``MatrixGain`` and Drake's ``InverseDynamics``) plus,
+for sliding mode, the two nonlinear blocks of :mod:`drake_robctl.controllers.sliding_mode_blocks`.
+They compute the same laws as the library's leaf systems, and their closed loops give the same
+trajectories (the tests check both). The experiments use the leaf systems, which can also be
+sampled with a period Ts. The block schemes run faster: the inverse-dynamics scheme has no
+Python at run time (``benchmarks/bench_joint_controllers.py``, variant ``ours_blocks``).
 
 Metrics: :func:`tracking_metrics` (error, settling, torque and its total variation, the
 chattering measure), :func:`pd_gravity_lyapunov` and :func:`lyapunov_max_increase` for
@@ -36,10 +39,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.symbolic import Expression, MakeVectorVariable, if_then_else, sqrt
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, Gain, MatrixGain, SymbolicVectorSystem, VectorLogSink
+from pydrake.systems.primitives import Adder, Gain, MatrixGain, VectorLogSink
 
 from ..controllers import (
     InverseDynamicsController,
@@ -49,6 +51,7 @@ from ..controllers import (
     validate_model_plant,
 )
 from ..planners import JointTrajectory
+from ..controllers.sliding_mode_blocks import QuadraticForm, RobustCompensation
 from ..plants.puma560 import LinkPerturbation, PumaPerturbation, make_puma560_plant
 from ..simulation import SimulationSettings, simulate
 from ..validation import as_gain_matrix, as_vector, check_in_range, check_positive
@@ -413,12 +416,6 @@ def build_inverse_dynamics_controller_diagram(model_plant, kp, kd) -> Diagram:
     return diagram
 
 
-def _quadratic_form(x, A) -> Expression:
-    """xᵀAx of symbolic variables, summed term by term (numpy's object-array dot warns)."""
-    return sum((A[i, j] * x[i] * x[j] for i in range(len(x)) for j in range(len(x))
-                if A[i, j] != 0.0), Expression(0.0))
-
-
 def build_sliding_mode_controller_diagram(model_plant, kp, kd, *, rho, P=1.0,
                                           boundary_layer=0.0) -> Diagram:
     r"""The sliding-mode controller drawn as its blocks, robust compensation included (Fig. 4.2).
@@ -433,9 +430,11 @@ def build_sliding_mode_controller_diagram(model_plant, kp, kd, *, rho, P=1.0,
     Blocks: the inverse-dynamics blocks of :func:`build_inverse_dynamics_controller_diagram`
     plus ``sliding_variable`` (``MatrixGain`` DᵀQ, Q from
     :func:`~drake_robctl.controllers.sliding_mode_lyapunov_matrix`), ``robust_compensation``
-    (a ``SymbolicVectorSystem`` for w(z); w = 0 at z = 0 when ε = 0) and
-    ``lyapunov_function`` (``SymbolicVectorSystem`` V = ξᵀQξ).  Same law and ports as
-    :class:`~drake_robctl.controllers.SlidingModeController` (continuous only).
+    (:class:`~drake_robctl.controllers.sliding_mode_blocks.RobustCompensation`, w(z); w = 0 at
+    z = 0 when ε = 0) and ``lyapunov_function``
+    (:class:`~drake_robctl.controllers.sliding_mode_blocks.QuadraticForm`, V = ξᵀQξ).  Same
+    law and ports as :class:`~drake_robctl.controllers.SlidingModeController` (continuous
+    only).
 
     Parameters
     ----------
@@ -466,17 +465,10 @@ def build_sliding_mode_controller_diagram(model_plant, kp, kd, *, rho, P=1.0,
     negate, error, y = _outer_loop(builder, n, kp, kd, extra_inputs=1)
     sliding = builder.AddNamedSystem("sliding_variable", MatrixGain(Q[n:, :]))
     builder.Connect(error.get_output_port(), sliding.get_input_port())
-    z = MakeVectorVariable(n, "z")
-    norm = sqrt(_quadratic_form(z, np.eye(n)))
-    inside = [rho * zi / eps for zi in z] if eps > 0.0 else [0.0 * zi for zi in z]
-    w = np.array([if_then_else(norm >= eps if eps > 0.0 else norm > 0.0, rho * zi / norm, wi)
-                  for zi, wi in zip(z, inside)])
-    robust = builder.AddNamedSystem("robust_compensation", SymbolicVectorSystem(input=z, output=w))
+    robust = builder.AddNamedSystem("robust_compensation", RobustCompensation(n, rho, eps))
     builder.Connect(sliding.get_output_port(), robust.get_input_port())
     builder.Connect(robust.get_output_port(), y.get_input_port(2))
-    xi = MakeVectorVariable(2 * n, "xi")
-    lyapunov = builder.AddNamedSystem(
-        "lyapunov_function", SymbolicVectorSystem(input=xi, output=[_quadratic_form(xi, Q)]))
+    lyapunov = builder.AddNamedSystem("lyapunov_function", QuadraticForm(Q))
     builder.Connect(error.get_output_port(), lyapunov.get_input_port())
     _inner_loop(builder, model_plant, y, negate)
     builder.ExportOutput(sliding.get_output_port(), "sliding_variable")
