@@ -46,12 +46,13 @@ from pydrake.systems.primitives import Adder, Gain, MatrixGain, VectorLogSink
 from ..controllers import (
     InverseDynamicsController,
     PDGravityController,
+    QuadraticForm,
+    RobustCompensation,
     SlidingModeController,
     sliding_mode_lyapunov_matrix,
     validate_model_plant,
 )
 from ..planners import JointTrajectory
-from ..controllers.sliding_mode_blocks import QuadraticForm, RobustCompensation
 from ..plants.puma560 import LinkPerturbation, PumaPerturbation, make_puma560_plant
 from ..simulation import SimulationSettings, simulate
 from ..validation import as_gain_matrix, as_vector, check_in_range, check_positive
