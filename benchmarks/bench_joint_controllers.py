@@ -54,8 +54,9 @@ Cases
     The same laws as this package's block schemes of Figs. 3.2 and 4.2
     (:func:`~drake_robctl.experiments.joint_control.build_inverse_dynamics_controller_diagram`,
     :func:`~drake_robctl.experiments.joint_control.build_sliding_mode_controller_diagram`):
-    Diagrams of Drake's C++ blocks (``InverseDynamics``, ``MatrixGain``, ``Adder``, a
-    ``SymbolicVectorSystem`` for w(z)), no Python at run time.  They are not the
+    Diagrams of Drake's C++ blocks (``InverseDynamics``, ``MatrixGain``, ``Adder``): no Python
+    at run time for inverse dynamics; sliding mode adds one small Python block for w(z)
+    (:class:`~drake_robctl.controllers.RobustCompensation`).  They are not the
     ``LeafSystem`` controllers the acceptance ratio is about; the row shows what a user who
     needs speed gets from the block-scheme realization.
 
