@@ -256,6 +256,8 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
     """The closed loop of one case and controller variant."""
     builder = DiagramBuilder()
     plant = builder.AddSystem(make_puma560_plant(time_step))
+    # python_callback is the built-in ("drake"), plus one empty Python callback (added below).
+    controller_variant = "drake" if variant == "python_callback" else variant
     if case == "pd_gravity":
         model = make_puma560_plant(viscous_friction=False)
         if variant == "stateless_cpp":
@@ -264,13 +266,9 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
             controller = {
                 "ours": lambda: PDGravityController(model, KP_PD, KD_PD),
                 "drake": lambda: JointStiffnessController(model, KP_PD * np.ones(N), KD_PD * np.ones(N)),
-                "python_callback": lambda: JointStiffnessController(model, KP_PD * np.ones(N),
-                                                                    KD_PD * np.ones(N)),
                 "python_floor": lambda: _PythonFloorPD(model, KP_PD, KD_PD),
-            }[variant]()
+            }[controller_variant]()
             ports = _controller_ports(builder.AddSystem(controller))
-            if variant == "python_callback":
-                ports = _with_python_callback(builder, ports)
         desired = builder.AddSystem(ConstantVectorSource(np.r_[Q_FINAL, np.zeros(N)]))
         desired_ports = {"desired_state": desired.get_output_port()}
     else:
@@ -287,14 +285,14 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
                     model, KP_ID, KD_ID),
                 ("sliding_mode", "ours_blocks"): lambda: build_sliding_mode_controller_diagram(
                     model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3),
-            }.get((case, variant), lambda: DrakeInverseDynamicsController(
+            }.get((case, controller_variant), lambda: DrakeInverseDynamicsController(
                 model, KP_ID * np.ones(N), np.zeros(N), KD_ID * np.ones(N), True))()
             ports = _controller_ports(builder.AddSystem(controller))
-            if variant == "python_callback":
-                ports = _with_python_callback(builder, ports)
         source = builder.AddSystem(_trajectory().to_source())
         desired_ports = {"desired_state": source.GetOutputPort("desired_state"),
                          "desired_acceleration": source.GetOutputPort("desired_acceleration")}
+    if variant == "python_callback":
+        ports = _with_python_callback(builder, ports)
     for port in ports["estimated_state"]:
         builder.Connect(plant.get_state_output_port(), port)
     for name, output in desired_ports.items():

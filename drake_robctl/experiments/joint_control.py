@@ -458,15 +458,13 @@ def build_sliding_mode_controller_diagram(model_plant, kp, kd, *, rho, P=1.0,
     """
     n = validate_model_plant(model_plant)
     kp, kd = as_gain_matrix("kp", kp, n), as_gain_matrix("kd", kd, n)
-    rho = check_positive("rho", rho)
-    eps = check_positive("boundary_layer", boundary_layer, allow_zero=True)
     Q = sliding_mode_lyapunov_matrix(kp, kd, as_gain_matrix("P", P, 2 * n))
 
     builder = DiagramBuilder()
     negate, error, y = _outer_loop(builder, n, kp, kd, extra_inputs=1)
     sliding = builder.AddNamedSystem("sliding_variable", MatrixGain(Q[n:, :]))
     builder.Connect(error.get_output_port(), sliding.get_input_port())
-    robust = builder.AddNamedSystem("robust_compensation", RobustCompensation(n, rho, eps))
+    robust = builder.AddNamedSystem("robust_compensation", RobustCompensation(n, rho, boundary_layer))
     builder.Connect(sliding.get_output_port(), robust.get_input_port())
     builder.Connect(robust.get_output_port(), y.get_input_port(2))
     lyapunov = builder.AddNamedSystem("lyapunov_function", QuadraticForm(Q))
