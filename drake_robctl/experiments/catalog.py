@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import importlib
-import importlib.util
 
 __all__ = ["MODULES", "load_all"]
 
-#: Experiment modules, in report order.  A module of this list that is not present in the
-#: installed package (a chapter not written yet) is passed over; an error *inside* a present
-#: module is raised, never hidden.
+#: Experiment modules, in report order.  A module of this list that does not import is an
+#: error that names it (a renamed chapter must not silently drop its experiments and claims).
 MODULES: tuple[str, ...] = (
     "ch1_trajectories",
     "ch2_pd_gravity",
@@ -33,6 +31,11 @@ def load_all() -> None:
         return
     for name in MODULES:
         full = f"drake_robctl.experiments.{name}"
-        if importlib.util.find_spec(full) is not None:
+        try:
             importlib.import_module(full)
+        except ModuleNotFoundError as err:
+            if err.name == full:
+                raise ImportError(f"experiment catalog: module {full!r} is listed in "
+                                  f"drake_robctl.experiments.catalog.MODULES but does not exist") from err
+            raise
     _loaded = True

@@ -15,18 +15,17 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..registry import Registry, UnknownIdError
+
 __all__ = [
     "Parameter", "Experiment", "Claim", "ClaimResult", "UnknownExperimentError",
     "UnknownParameterError", "register", "register_claim", "get_experiment",
-    "experiments", "claims", "claim_metric",
+    "experiments", "claims", "claim_metric", "EXPERIMENTS", "CLAIMS",
 ]
 
 
-class UnknownExperimentError(KeyError, ValueError):
+class UnknownExperimentError(UnknownIdError):
     """An experiment id that is not registered; the message lists the valid ids."""
-
-    def __str__(self) -> str:  # KeyError would quote the message
-        return str(self.args[0])
 
 
 class UnknownParameterError(KeyError, ValueError):
@@ -188,33 +187,28 @@ def claim_metric(metrics: Mapping[str, Any], name: str) -> float:
     return float("nan") if value is None else float(value)
 
 
-_EXPERIMENTS: dict[str, Experiment] = {}
-_CLAIMS: dict[str, Claim] = {}
+def _load() -> None:
+    from . import catalog
+
+    catalog.load_all()
+
+
+EXPERIMENTS: Registry[Experiment] = Registry("experiment", loader=_load,
+                                             unknown_error=UnknownExperimentError)
+CLAIMS: Registry[Claim] = Registry("claim", loader=_load)
 
 
 def register(experiment: Experiment) -> Experiment:
-    """Add ``experiment`` to the registry (ids must be unique)."""
-    if experiment.id in _EXPERIMENTS and _EXPERIMENTS[experiment.id] is not experiment:
-        raise ValueError(f"experiment id {experiment.id!r} is already registered")
+    """Add ``experiment`` to the registry (ids and its parameter names must be unique)."""
     names = [p.name for p in experiment.parameters]
     if len(set(names)) != len(names):
         raise ValueError(f"experiment {experiment.id!r} has duplicate parameter names")
-    _EXPERIMENTS[experiment.id] = experiment
-    return experiment
+    return EXPERIMENTS.add(experiment)
 
 
 def register_claim(claim: Claim) -> Claim:
     """Add ``claim`` to the registry (ids must be unique)."""
-    if claim.id in _CLAIMS and _CLAIMS[claim.id] is not claim:
-        raise ValueError(f"claim id {claim.id!r} is already registered")
-    _CLAIMS[claim.id] = claim
-    return claim
-
-
-def _load() -> None:
-    from . import catalog  # noqa: F401  (importing registers everything)
-
-    catalog.load_all()
+    return CLAIMS.add(claim)
 
 
 def get_experiment(experiment_id: str) -> Experiment:
@@ -225,21 +219,14 @@ def get_experiment(experiment_id: str) -> Experiment:
     UnknownExperimentError
         If no such id is registered; the message lists the valid ids.
     """
-    _load()
-    try:
-        return _EXPERIMENTS[experiment_id]
-    except KeyError:
-        raise UnknownExperimentError(
-            f"unknown experiment id {experiment_id!r}; valid ids: {', '.join(_EXPERIMENTS)}") from None
+    return EXPERIMENTS.get(experiment_id)
 
 
 def experiments() -> list[Experiment]:
     """All registered experiments, in registration order."""
-    _load()
-    return list(_EXPERIMENTS.values())
+    return EXPERIMENTS.items()
 
 
 def claims() -> list[Claim]:
     """All registered claims, in registration order."""
-    _load()
-    return list(_CLAIMS.values())
+    return CLAIMS.items()

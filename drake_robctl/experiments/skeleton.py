@@ -1,0 +1,74 @@
+"""The one shape every experiment module follows.
+
+An experiment is five parts, each a plain function, composed here into the registered
+:class:`~drake_robctl.experiments.registry.Experiment`:
+
+* **parameters**: a tuple of :class:`~drake_robctl.experiments.registry.Parameter`
+  (names, defaults, units, ranges: the command line's interface);
+* **study** ``study(params) -> result``: builds the block scheme through
+  :mod:`drake_robctl.schemes`, simulates it and returns what was computed (logs, scheme,
+  trajectory, ...), no files written;
+* **measure** ``measure(result, params) -> dict``: the metrics, a flat mapping of names to
+  numbers;
+* **figures** ``figures(result, params, ctx)``: the pictures (called only when the run wants
+  plots);
+* **record** ``record(result, params, ctx)``: logged signals and the animation (optional).
+
+Claims are registered beside the experiments with
+:func:`~drake_robctl.experiments.registry.register_claim`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from .registry import Experiment, Parameter, register
+
+__all__ = ["define_experiment"]
+
+
+def define_experiment(*, id: str, title: str, source: str, description: str,
+                      parameters: tuple[Parameter, ...],
+                      study: Callable[[dict], Any],
+                      measure: Callable[[Any, dict], Mapping[str, float]],
+                      figures: Callable[[Any, dict, Any], None] | None = None,
+                      record: Callable[[Any, dict, Any], None] | None = None,
+                      metrics: tuple[str, ...] = (), tags: tuple[str, ...] = ()) -> Experiment:
+    """Register an experiment made of a study, its metrics, figures and recorded signals.
+
+    Parameters
+    ----------
+    id, title, source, description
+        As :class:`~drake_robctl.experiments.registry.Experiment`.
+    parameters : tuple of Parameter
+    study : callable
+        ``study(params) -> result``.
+    measure : callable
+        ``measure(result, params) -> metrics``.
+    figures : callable, optional
+        ``figures(result, params, ctx)``; called only when ``ctx.plots``.
+    record : callable, optional
+        ``record(result, params, ctx)``: signals (``ctx.save_signals``) and animation.
+    metrics : tuple of str
+        The metric names the experiment guarantees.
+    tags : tuple of str
+
+    Returns
+    -------
+    Experiment
+        The registered experiment.
+    """
+
+    def run(params: dict, ctx) -> Mapping[str, float]:
+        result = study(params)
+        values = measure(result, params)
+        if record is not None:
+            record(result, params, ctx)
+        if figures is not None and ctx.plots:
+            figures(result, params, ctx)
+        return values
+
+    run.__doc__ = f"Run experiment {id!r}: study, measure, record, figures."
+    return register(Experiment(id=id, title=title, source=source, description=description,
+                               parameters=parameters, run=run, metrics=metrics, tags=tags))
