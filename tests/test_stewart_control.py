@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_robctl.analysis.mrac_design import (mrac_weights, mrac_weights_closed_form,
+from drake_robctl.controllers.mrac_design import (mrac_weights, mrac_weights_closed_form,
                                                reference_model_matrix)
 from drake_robctl.controllers.mrac import MRACLegController, adaptation_rates
 from drake_robctl.controllers.stewart_pd import LegPDController

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_robctl.analysis.mrac_design import MRACWeights, mrac_weights
+from drake_robctl.controllers.mrac_design import MRACWeights, mrac_weights
 from drake_robctl.validation import as_gain_matrix, check_positive
 
 __all__ = ["MRACLegController", "adaptation_rates"]
@@ -57,7 +57,7 @@ def adaptation_rates(kp0: float, kd0: float, weights: MRACWeights | None = None,
     kp0, kd0 : float
         Scalar initial gains [N/m], [N·s/m], > 0.
     weights : MRACWeights, optional
-        Defaults to :func:`~drake_robctl.analysis.mrac_design.mrac_weights` ().
+        Defaults to :func:`~drake_robctl.controllers.mrac_design.mrac_weights` ().
     error_scale : float
         :math:`e_s` [m], > 0 (default 1 mm).
     time_scale : float
@@ -112,7 +112,7 @@ class MRACLegController(LeafSystem):
 
     :math:`P_2, P_3` are the blocks of the solution of :math:`PD + D^TP = -Q` for the
     reference model (eqs. 48-49, 59), computed at construction by
-    :func:`~drake_robctl.analysis.mrac_design.mrac_weights`.
+    :func:`~drake_robctl.controllers.mrac_design.mrac_weights`.
 
     Parameters
     ----------

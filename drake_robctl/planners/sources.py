@@ -12,8 +12,6 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, Multiplexer, TrajectorySource
 
-from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory
-
 __all__ = ["JointTrajectorySource", "CartesianTrajectorySource"]
 
 
@@ -57,7 +55,9 @@ class JointTrajectorySource(Diagram):
 
     def __init__(self, traj: JointTrajectory):
         super().__init__()
-        if not isinstance(traj, JointTrajectory):
+        # Checked by what the system uses, so that this module need not import the value
+        # types (planners.trajectory builds its sources from here: one direction).
+        if not (hasattr(traj, "to_piecewise_polynomial") and hasattr(traj, "n")):
             raise ValueError(f"traj must be a JointTrajectory, got {type(traj).__name__}")
         n = traj.n
         self._traj = traj
@@ -128,7 +128,7 @@ class CartesianTrajectorySource(LeafSystem):
 
     def __init__(self, cart: CartesianTrajectory):
         super().__init__()
-        if not isinstance(cart, CartesianTrajectory):
+        if not (hasattr(cart, "evaluate") and hasattr(cart, "T")):
             raise ValueError(f"cart must be a CartesianTrajectory, got {type(cart).__name__}")
         self._cart = cart
         self._cache = self.DeclareCacheEntry(

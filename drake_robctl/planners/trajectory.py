@@ -26,6 +26,7 @@ from pydrake.polynomial import Polynomial
 from pydrake.trajectories import PiecewisePolynomial, PiecewiseQuaternionSlerp
 
 from drake_robctl.validation import check_finite, check_positive
+from drake_robctl.planners.sources import CartesianTrajectorySource, JointTrajectorySource
 
 __all__ = ["JointTrajectory", "CartesianTrajectory", "PoseEvaluator", "check_times", "quintic_hermite",
            "polynomial_from_coefficients"]
@@ -328,7 +329,6 @@ class JointTrajectory:
     def to_source(self):
         """A Drake source system of this trajectory, see
         :class:`~drake_robctl.planners.sources.JointTrajectorySource`."""
-        from drake_robctl.planners.sources import JointTrajectorySource
 
         return JointTrajectorySource(self)
 
@@ -513,6 +513,5 @@ class CartesianTrajectory:
     def to_source(self):
         """A Drake source system of this trajectory, see
         :class:`~drake_robctl.planners.sources.CartesianTrajectorySource`."""
-        from drake_robctl.planners.sources import CartesianTrajectorySource
 
         return CartesianTrajectorySource(self)
