@@ -75,7 +75,7 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from .experiments.report import build_report
+    from .report import build_report
 
     rep = build_report(args.out, only=args.only, overrides=_parse_sets(args.set),
                        resume=not args.force, animate=not args.no_animation,
@@ -87,7 +87,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_diagrams(args) -> int:
-    from .experiments.schemes import render_schemes
+    from .schemes.render import render_schemes
 
     paths = render_schemes(args.out, only=args.only)
     print(f"wrote {len(paths)} diagrams to {args.out}")

@@ -59,6 +59,10 @@ class Registry(Generic[T]):
         self._items[ident] = item
         return item
 
+    def remove(self, ident: str) -> T | None:
+        """Take ``ident`` out of the registry (if present) and return it."""
+        return self._items.pop(ident, None)
+
     def _load(self) -> None:
         if self._loaded or self._loading:
             return

@@ -134,8 +134,8 @@ def register() -> None:
 
 def unregister() -> None:
     """Remove them again (so other test modules do not see them)."""
-    registry._EXPERIMENTS.pop(EXPERIMENT_ID, None)
-    study_registry._STUDIES.pop(STUDY_ID, None)
+    registry.EXPERIMENTS.remove(EXPERIMENT_ID)
+    study_registry.STUDIES.remove(STUDY_ID)
 
 
 register()

@@ -6,12 +6,14 @@ import json
 
 import numpy as np
 import pytest
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Integrator
 
-from drake_robctl.experiments import registry, schemes
+from drake_robctl.experiments import registry
 from drake_robctl.experiments.registry import Claim, ClaimResult, Experiment, Parameter
-from drake_robctl.experiments.report import build_report
+from drake_robctl.report import build_report
+from drake_robctl.schemes import SchemeAssembly
+from drake_robctl.schemes.catalog import SchemeEntry
+from drake_robctl.schemes.render import render_schemes
 
 
 def _ramp(params, ctx):
@@ -36,8 +38,8 @@ def registered():
     registry.register_claim(claim)
     yield
     for e in exps:
-        registry._EXPERIMENTS.pop(e.id, None)
-    registry._CLAIMS.pop(claim.id, None)
+        registry.EXPERIMENTS.remove(e.id)
+    registry.CLAIMS.remove(claim.id)
 
 
 def test_report_runs_judges_and_survives_a_broken_experiment(registered, tmp_path):
@@ -57,19 +59,16 @@ def test_report_overrides_apply_and_change_the_verdict(registered, tmp_path):
 
 def test_scheme_renders_live_diagram_to_svg(tmp_path):
     def build():
-        b = DiagramBuilder()
-        src = b.AddNamedSystem("source", ConstantVectorSource(np.ones(1)))
-        integ = b.AddNamedSystem("integrator", Integrator(1))
-        b.Connect(src.get_output_port(), integ.get_input_port())
-        return b.Build()
+        a = SchemeAssembly("ramp")
+        src = a.add("source", ConstantVectorSource(np.ones(1)))
+        integ = a.add("integrator", Integrator(1))
+        a.connect(src.get_output_port(), integ.get_input_port())
+        return a.build()
 
-    scheme = schemes.register_scheme(schemes.BlockScheme("test_scheme", "test Fig. 0", "a ramp", build))
-    try:
-        paths = schemes.render_schemes(tmp_path, only=["test_scheme"])
-        svg = paths[0].read_text()
-        assert svg.lstrip().startswith("<?xml") and "integrator" in svg
-        assert "test Fig. 0" in (tmp_path / "INDEX.md").read_text()
-        with pytest.raises(ValueError, match="unknown scheme"):
-            schemes.render_schemes(tmp_path, only=["nope"])
-    finally:
-        schemes._SCHEMES.pop(scheme.name, None)
+    entry = SchemeEntry("test_scheme", "test", "Fig. 0", "a ramp", build)
+    paths = render_schemes(tmp_path, only=["test_scheme"], entries=[entry], progress=False)
+    svg = paths[0].read_text()
+    assert svg.lstrip().startswith("<?xml") and "integrator" in svg
+    assert "Fig. 0" in (tmp_path / "INDEX.md").read_text()
+    with pytest.raises(ValueError, match="unknown scheme"):
+        render_schemes(tmp_path, only=["nope"], entries=[entry])

@@ -39,7 +39,7 @@ def dummy():
         run=_decay, metrics=("final", "half_life"))
     registry.register(exp)
     yield exp
-    registry._EXPERIMENTS.pop(exp.id, None)
+    registry.EXPERIMENTS.remove(exp.id)
 
 
 def test_run_writes_metrics_plots_and_signals(dummy, tmp_path):

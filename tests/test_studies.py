@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from drake_robctl.experiments import robustness_studies as rs
-from drake_robctl.experiments.report import judge_claims
+from drake_robctl.sweeps import robustness_studies as rs
+from drake_robctl.report import judge_claims
 from drake_robctl.sweeps.engine import plan_sweep
 
 

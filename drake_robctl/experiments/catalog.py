@@ -18,7 +18,6 @@ MODULES: tuple[str, ...] = (
     "dob_siso",
     "dob_rectangle",
     "spbm",
-    "robustness_studies",
 )
 
 _loaded = False

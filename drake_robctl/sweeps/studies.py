@@ -6,26 +6,26 @@ share (a grid and/or random samples).  ``robctl sweep STUDY_ID`` runs every arm 
 points: the samples depend only on the seed and the key, so all arms are compared on
 identical perturbations.  The rows carry the arm's label in the column ``arm``.
 
-Studies are registered by the experiment modules that define their experiments
-(:mod:`drake_robctl.experiments.catalog`), with :func:`register_study`.
+Studies are registered with :func:`register_study` by the modules of :data:`STUDY_MODULES`
+(:mod:`drake_robctl.sweeps.robustness_studies`).
 """
 
 from __future__ import annotations
+
+import importlib
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..registry import Registry, UnknownIdError
 from .spec import SweepSpec
 
 __all__ = ["Arm", "Study", "UnknownStudyError", "register_study", "get_study", "studies"]
 
 
-class UnknownStudyError(KeyError, ValueError):
+class UnknownStudyError(UnknownIdError):
     """A study id that is not registered; the message lists the valid ids."""
-
-    def __str__(self) -> str:
-        return str(self.args[0])
 
 
 @dataclass(frozen=True)
@@ -93,21 +93,22 @@ class Study:
                                self.seed if seed is None else seed, overrides)
 
 
-_STUDIES: dict[str, Study] = {}
+#: The modules that define the registered studies (imported on first look-up; one that does
+#: not import is an error that names it).
+STUDY_MODULES: tuple[str, ...] = ("drake_robctl.sweeps.robustness_studies",)
+
+
+def _load() -> None:
+    for name in STUDY_MODULES:
+        importlib.import_module(name)
+
+
+STUDIES: Registry[Study] = Registry("study", loader=_load, unknown_error=UnknownStudyError)
 
 
 def register_study(study: Study) -> Study:
     """Add ``study`` to the registry (ids must be unique)."""
-    if study.id in _STUDIES and _STUDIES[study.id] is not study:
-        raise ValueError(f"study id {study.id!r} is already registered")
-    _STUDIES[study.id] = study
-    return study
-
-
-def _load() -> None:
-    from ..experiments import catalog
-
-    catalog.load_all()
+    return STUDIES.add(study)
 
 
 def get_study(study_id: str) -> Study:
@@ -118,15 +119,9 @@ def get_study(study_id: str) -> Study:
     UnknownStudyError
         If no such id is registered; the message lists the valid ids.
     """
-    _load()
-    try:
-        return _STUDIES[study_id]
-    except KeyError:
-        raise UnknownStudyError(f"unknown study id {study_id!r}; valid ids: "
-                                f"{', '.join(_STUDIES) or '(none)'}") from None
+    return STUDIES.get(study_id)
 
 
 def studies() -> list[Study]:
     """All registered studies, in registration order."""
-    _load()
-    return list(_STUDIES.values())
+    return STUDIES.items()

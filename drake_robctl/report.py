@@ -10,10 +10,12 @@ from pathlib import Path
 
 from tqdm.auto import tqdm
 
-from .. import __version__
-from ..atomic_io import atomic_write_json, atomic_write_text
-from .registry import ClaimResult, claims, experiments, get_experiment
-from .runner import RunResult, run_experiment
+from . import __version__
+from .atomic_io import atomic_write_json, atomic_write_text
+from .experiments.registry import ClaimResult, claims, experiments, get_experiment
+from .experiments.runner import RunResult, run_experiment
+from .sweeps.engine import run_sweep
+from .sweeps.studies import get_study, studies
 
 __all__ = ["ReportResult", "build_report", "judge_claims"]
 
@@ -28,9 +30,6 @@ class ReportResult:
 
 
 def _run_studies(out: Path, progress: bool, failures: dict) -> dict:
-    from ..sweeps.engine import run_sweep
-    from ..sweeps.studies import studies
-
     tables = {}
     for study in studies():
         try:
@@ -43,8 +42,6 @@ def _run_studies(out: Path, progress: bool, failures: dict) -> dict:
 
 
 def _study_section(study_id: str, df, out: Path) -> str:
-    from ..sweeps.studies import get_study
-
     e = html.escape
     folder = out / "studies" / study_id
     a = df.attrs
@@ -63,6 +60,7 @@ def judge_claims(metrics_by_id: dict) -> list[dict]:
 
     ``metrics_by_id`` maps an experiment id to its metrics and a study id to its table.
     """
+    studies()  # the studies' claims are registered with the studies
     rows = []
     for claim in claims():
         row = {"id": claim.id, "source": claim.source, "claim": claim.text,

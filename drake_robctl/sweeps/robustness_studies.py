@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..sweeps.studies import Arm, Study, register_study
-from .registry import Claim, ClaimResult, register_claim
+from ..experiments.registry import Claim, ClaimResult, register_claim
+from .studies import Arm, Study, register_study
 
 __all__ = ["ROBUST_LINK2", "ROBUST_DOB", "summarize_study"]
 
