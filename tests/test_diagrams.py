@@ -1,4 +1,5 @@
-"""Every registered block scheme builds as a live Drake diagram, and diagrams/ is current."""
+"""The catalog of block schemes: every entry builds a live scheme, and diagrams/ is its
+fresh render (pictures and index), nothing more and nothing less."""
 
 from __future__ import annotations
 
@@ -6,21 +7,44 @@ from pathlib import Path
 
 import pytest
 
-from drake_robctl.experiments.schemes import schemes
+from drake_robctl.schemes import Scheme
+from drake_robctl.schemes.catalog import CATALOG, SCHEMES, UnknownSchemeError
+from drake_robctl.schemes.render import index_markdown, render_schemes
 
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
-SCHEMES = schemes()
 
 
-@pytest.mark.parametrize("scheme", SCHEMES, ids=[s.name for s in SCHEMES])
-def test_scheme_builds_and_has_graphviz_picture(scheme):
-    diagram = scheme.build()
-    dot = diagram.GetGraphvizString(max_depth=scheme.max_depth)
-    assert dot.startswith("digraph") and len(diagram.GetSystems()) >= 2
+def _connected_inputs(diagram):
+    """Every (system, input index) fed by a connection inside ``diagram``."""
+    return {(system, int(index)) for system, index in diagram.connection_map()}
 
 
-def test_diagrams_folder_has_every_scheme_and_index():
-    index = (DIAGRAMS / "INDEX.md").read_text() if (DIAGRAMS / "INDEX.md").exists() else ""
-    missing = [s.name for s in SCHEMES if not (DIAGRAMS / f"{s.name}.svg").exists()
-               or f"{s.name}.svg" not in index]
-    assert not missing, f"run `robctl diagrams` to render: {missing}"
+@pytest.mark.parametrize("entry", CATALOG, ids=[e.name for e in CATALOG])
+def test_catalog_entry_builds_a_scheme_whose_scopes_are_wired(entry):
+    scheme = entry.build()
+    assert isinstance(scheme, Scheme)
+    systems = scheme.diagram.GetSystems()
+    assert len(systems) >= 2
+    fed = _connected_inputs(scheme.diagram)
+    for name, sink in scheme.scopes.items():
+        assert sink in systems and sink.get_name() == f"{name}_log"
+        assert (sink, 0) in fed, f"scope {name!r} is not connected"
+    for block in scheme.blocks.values():
+        assert block in systems
+
+
+def test_catalog_covers_the_three_documents_with_unique_names():
+    assert {e.document for e in CATALOG} == {"001", "002", "003"}
+    assert len({e.name for e in CATALOG}) == len(CATALOG)
+    with pytest.raises(UnknownSchemeError, match="valid ids"):
+        SCHEMES.get("no_such_scheme")
+
+
+def test_committed_pictures_equal_a_fresh_render(tmp_path):
+    render_schemes(tmp_path, progress=False)
+    fresh = {p.name: p.read_bytes() for p in tmp_path.glob("*.svg")}
+    committed = {p.name: p.read_bytes() for p in DIAGRAMS.glob("*.svg")}
+    assert sorted(committed) == sorted(fresh), "run `robctl diagrams` (pictures added or removed)"
+    stale = [name for name in fresh if fresh[name] != committed[name]]
+    assert not stale, f"run `robctl diagrams`: {stale} differ from a fresh render"
+    assert (DIAGRAMS / "INDEX.md").read_text() == index_markdown(CATALOG)

@@ -26,6 +26,19 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
     assert not errors
 
 
-def test_every_report_chapter_has_a_notebook():
-    names = {p.name for p in NOTEBOOKS}
-    assert "01_joint_space_trajectories.ipynb" in names
+#: Notebook number of each chapter, by the experiment-id prefix of its chapter.
+CHAPTER_NOTEBOOKS = {"ch1": "01", "ch2": "02", "ch3": "03", "ch4": "04", "ch5": "05",
+                     "ch6": "06", "dob": "07", "spbm": "08"}
+
+
+def test_every_report_chapter_has_a_notebook_that_builds_through_the_schemes():
+    from drake_robctl.experiments.registry import experiments
+
+    chapters = {e.id.split("-")[0] for e in experiments()}
+    assert chapters == set(CHAPTER_NOTEBOOKS), "a chapter without a notebook entry"
+    by_number = {p.name[:2]: p for p in NOTEBOOKS}
+    for chapter, number in CHAPTER_NOTEBOOKS.items():
+        assert number in by_number, f"chapter {chapter}: no notebook {number}_*.ipynb"
+        nb = nbformat.read(by_number[number], as_version=4)
+        code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+        assert "drake_robctl.schemes" in code, f"{by_number[number].name} does not build through drake_robctl.schemes"

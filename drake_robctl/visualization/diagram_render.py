@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -10,7 +11,24 @@ from pydrake.systems.framework import Diagram
 
 from ..atomic_io import atomic_write_bytes
 
-__all__ = ["render_diagram"]
+__all__ = ["render_diagram", "graphviz_source"]
+
+# Drake names every system in its Graphviz text by the system's process-wide id
+# (``s12``, ``cluster12diagram``, ``_12_u0``), so the same scheme built twice reads differently.
+_ID = re.compile(r"(?<![A-Za-z0-9])(clusters|cluster|s|_)(\d+)")
+
+
+def graphviz_source(diagram: Diagram, *, max_depth: int = 1) -> str:
+    """``diagram.GetGraphvizString(max_depth)`` with the system ids renumbered 1, 2, ... in
+    order of appearance, so that a picture depends only on the scheme, not on how many
+    systems the process built before it."""
+    numbers: dict[str, str] = {}
+
+    def renumber(match: re.Match) -> str:
+        ident = numbers.setdefault(match.group(2), str(len(numbers) + 1))
+        return match.group(1) + ident
+
+    return _ID.sub(renumber, diagram.GetGraphvizString(max_depth=max_depth))
 
 
 def render_diagram(diagram: Diagram, path: str | Path, *, max_depth: int = 1) -> Path:
@@ -29,7 +47,7 @@ def render_diagram(diagram: Diagram, path: str | Path, *, max_depth: int = 1) ->
     if dot is None:
         raise RuntimeError("Graphviz 'dot' is needed to render diagrams; install it "
                            "(Debian/Ubuntu: apt-get install graphviz)")
-    source = diagram.GetGraphvizString(max_depth=max_depth)
+    source = graphviz_source(diagram, max_depth=max_depth)
     out = subprocess.run([dot, f"-T{fmt}"], input=source.encode(), capture_output=True,
                          check=True).stdout
     return atomic_write_bytes(path, out)
