@@ -8,14 +8,16 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.framework import Diagram
+from pydrake.systems.framework import Diagram, DiagramBuilder
 
+from drake_robctl.analysis.stewart_gains import nominal_leg_mass
 from drake_robctl.experiments import spbm
 from drake_robctl.experiments.registry import ClaimResult, claims
 from drake_robctl.experiments.runner import run_experiment
-from drake_robctl.experiments.schemes import schemes
 from drake_robctl.kinematics.stewart import INCH, inverse_kinematics, pose_from_inches
-from drake_robctl.plants.stewart import StewartPlatform, add_stewart_platform
+from drake_robctl.plants.stewart import StewartPlatform, add_stewart_platform, stewart_positions
+from drake_robctl.schemes import Scheme
+from drake_robctl.schemes.catalog import SCHEMES
 
 # Short study cases.  Circle: the payload step moved to 0.5 s, 2 s of motion.  Vertical: the
 # block is lifted at z = 19.5 in instead of 17 in, so that the string goes taut ~2 s after
@@ -107,7 +109,10 @@ def test_adaptive_run_logs_the_gain_diagonals_and_its_figures(runs):
     run = runs["spbm-circle-adaptive"]
     s = _signals(run)
     assert s["kp_diag"].shape == (len(s["t"]), 6)
-    np.testing.assert_allclose(s["kp_diag"][0], 3887.8, rtol=1e-9)
+    # the adaptation starts from Kp(0) = kp·I, the fixed gain of the design rule
+    # Kp = m̂ ω² at the reference model's ω = 10 rad/s (rounded to 0.1)
+    np.testing.assert_allclose(s["kp_diag"][0], run.params["kp"], rtol=1e-12)
+    assert run.params["kp"] == pytest.approx(nominal_leg_mass() * 10.0**2, abs=0.05)
     assert np.mean(s["kp_final"].diagonal()) == pytest.approx(run.metrics["final_kp_diag_mean"])
     files = {f["file"] for f in run.figures}
     assert {"xy_path.png", "errors_xyz.png", "leg6_tracking.png", "leg6_error.png",
@@ -215,23 +220,21 @@ def test_table_pair_claims_judge_adaptive_below_fixed():
 
 
 # ---------------------------------------------------------------------------- schemes, animation
-def test_fig5_schemes_are_registered_and_build_the_bare_scheme():
-    by_name = {s.name: s for s in schemes()}
+def test_fig5_schemes_are_in_the_catalog_and_build_the_bare_scheme():
     for name, ctrl in (("spbm_fig5_adaptive", "adaptive_pd"), ("spbm_fig5_fixed", "fixed_gain_pd")):
-        assert by_name[name].figure.startswith("002 Fig. 5")
-        d = by_name[name].build()
-        assert isinstance(d, Diagram)
-        names = {s.get_name() for s in d.GetSystems()}
+        entry = SCHEMES.get(name)
+        assert entry.document == "002" and entry.figure.startswith("Fig. 5")
+        scheme = entry.build()
+        assert isinstance(scheme, Scheme) and isinstance(scheme.diagram, Diagram)
+        names = {s.get_name() for s in scheme.diagram.GetSystems()}
         assert {"cartesian_trajectory_planner", "spbm_inverse_kinematics", ctrl, "payload",
                 "ldt_sensors", "forward_kinematics"} <= names
-        assert not any(n.startswith("log_") for n in names)
+        assert not scheme.scopes and not any(n.endswith("_log") for n in names)
 
 
 def test_animation_positions_satisfy_the_closed_chains_and_the_html_is_written(out):
     poses = pose_from_inches([[0.0, 0.0, 19.7, 0.0, 0.0, 0.0], [3.0, -1.0, 17.0, 2.0, -3.0, 5.0]])
-    q = spbm.stewart_positions(poses)
-    from pydrake.systems.framework import DiagramBuilder
-
+    q = stewart_positions(poses)
     builder = DiagramBuilder()
     plant, _ = add_stewart_platform(builder, visual=False)
     platform = StewartPlatform(plant)

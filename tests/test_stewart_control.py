@@ -4,17 +4,22 @@ the Fig. 5 scheme."""
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
+from drake_robctl.analysis.stewart_gains import leg_pd_gains, nominal_leg_mass
+from drake_robctl.analysis.stewart_tables import spbm_metrics
 from drake_robctl.controllers.mrac_design import (mrac_weights, mrac_weights_closed_form,
                                                reference_model_matrix)
 from drake_robctl.controllers.mrac import MRACLegController, adaptation_rates
 from drake_robctl.controllers.stewart_pd import LegPDController
+from drake_robctl.experiments.spbm_tuning import tune_fixed_gains
 from drake_robctl.kinematics.stewart import INCH, inverse_kinematics, pose_from_inches
 from drake_robctl.observers.stewart_fk import ForwardKinematicsObserver
 from drake_robctl.planners.stewart_paths import HoldPath, VerticalPath
-from drake_robctl.plants.stewart_scheme import (FIXED_GAINS, build_spbm_diagram,
-                                                nominal_leg_mass, run_spbm, spbm_metrics,
-                                                tune_fixed_gains)
+from drake_robctl.plants.stewart import (StewartPlantParameters, StewartPlatform,
+                                         add_stewart_platform)
+from drake_robctl.schemes.stewart import (FIXED_GAINS, PayloadStep, simulate_spbm,
+                                          spbm_joint_space_control, spbm_signals)
 
 RNG = np.random.default_rng(20)
 
@@ -150,18 +155,54 @@ def test_fk_observer_keeps_estimate_when_solve_fails():
 
 
 # ---------------------------------------------------------------------- closed loop
-def test_spbm_diagram_has_the_fig5_blocks_and_ports():
-    diagram, h = build_spbm_diagram("adaptive", "circle")
-    names = {s.get_name() for s in diagram.GetSystems()}
-    for n in ("cartesian_trajectory_planner", "spbm_inverse_kinematics", "adaptive_pd",
-              "payload", "ldt_sensors", "forward_kinematics", "true_pose"):
-        assert n in names
-    assert h.controller.period == h.plant.time_step()
-    assert {"kp_gains", "kd_gains", "leg_forces", "estimated_pose"} <= set(h.loggers)
+def run_spbm(controller, path, duration=None, *, record_gaps=True, **scheme_kwargs):
+    scheme = spbm_joint_space_control(controller, path, **scheme_kwargs)
+    return spbm_signals(simulate_spbm(scheme, duration, record_gaps=record_gaps))
+
+
+def _edges(diagram):
+    """``(source, output port, destination, input port)`` of every connection, by name."""
+    return {(src.get_name(), src.get_output_port(o).get_name(),
+             dst.get_name(), dst.get_input_port(i).get_name())
+            for (dst, i), (src, o) in diagram.connection_map().items()}
+
+
+def test_spbm_scheme_is_wired_as_fig5():
+    scheme = spbm_joint_space_control("adaptive", "circle")
+    edges = _edges(scheme.diagram)
+    fig5 = {
+        ("cartesian_trajectory_planner", "y0", "spbm_inverse_kinematics", "desired_pose_state"),
+        ("spbm_inverse_kinematics", "desired_leg_state", "adaptive_pd", "desired_leg_state"),
+        ("adaptive_pd", "leg_forces", "plant", "actuation"),
+        ("payload", "generalized_force", "plant", "applied_generalized_force"),
+        ("plant", "state", "payload", "plant_state"),
+        ("plant", "state", "ldt_sensors", "plant_state"),
+        ("ldt_sensors", "leg_state", "adaptive_pd", "estimated_leg_state"),
+        ("ldt_sensors", "leg_lengths", "forward_kinematics", "leg_lengths"),
+        ("plant", "state", "true_pose", "plant_state"),
+    }
+    assert fig5 <= edges
+    # the feedback uses the LDTs only: nothing but the sensors reads the plant state into the
+    # controller, and the FK estimate is a display (it feeds nothing but its scope)
+    ctrl_inputs = {e[:2] for e in edges if e[2] == "adaptive_pd"}
+    assert ctrl_inputs == {("spbm_inverse_kinematics", "desired_leg_state"),
+                           ("ldt_sensors", "leg_state")}
+    assert {e[2] for e in edges if e[0] == "forward_kinematics"} == {
+        "estimated_pose_log", "fk_iterations_log", "fk_converged_log"}
+    assert scheme.blocks["controller"].period == scheme.plant.time_step()
+    assert {"kp_gains", "kd_gains", "leg_forces", "estimated_pose", "tension"} <= set(
+        scheme.scopes)
+    assert scheme.scopes["kp_gains"].get_name() == "kp_gains_log"
+    bare = spbm_joint_space_control("fixed", "vertical", payload=None, log_period=None)
+    assert not bare.scopes and "payload" not in bare.blocks
+    assert ("ldt_sensors", "leg_state", "fixed_gain_pd", "estimated_leg_state") in _edges(
+        bare.diagram)
     with pytest.raises(ValueError, match="controller"):
-        build_spbm_diagram("pid", "circle")
+        spbm_joint_space_control("pid", "circle")
     with pytest.raises(ValueError, match="path"):
-        build_spbm_diagram("fixed", "square")
+        spbm_joint_space_control("fixed", "square")
+    with pytest.raises(ValueError, match="start"):
+        spbm_joint_space_control("fixed", "circle", start="somewhere")
 
 
 def test_adaptive_pd_removes_steady_state_error_the_fixed_pd_keeps():
@@ -169,7 +210,7 @@ def test_adaptive_pd_removes_steady_state_error_the_fixed_pd_keeps():
     sags by the payload's weight over its stiffness; MRAC raises its gains and the error
     falls."""
     hold = HoldPath(duration=4.0)
-    common = dict(load_time=0.5, record_gaps=True)
+    common = dict(payload=PayloadStep(load_time=0.5), record_gaps=True)
     fixed = run_spbm("fixed", hold, **common)
     adapt = run_spbm("adaptive", hold, **common)
     late = fixed["t"] > 3.5
@@ -195,7 +236,7 @@ def test_adaptive_pd_removes_steady_state_error_the_fixed_pd_keeps():
 
 def test_continuous_and_sampled_adaptation_agree():
     hold = HoldPath(duration=1.5)
-    kw = dict(load_time=0.3, record_gaps=False)
+    kw = dict(payload=PayloadStep(load_time=0.3), record_gaps=False)
     a = run_spbm("adaptive", hold, **kw)
     c = run_spbm("adaptive", hold, continuous_adaptation=True, **kw)
     np.testing.assert_allclose(a["kp_gains"][-1], c["kp_gains"][-1], rtol=5e-3)
@@ -213,13 +254,13 @@ def test_spbm_metrics_in_inches():
     dlegs[:, 5] = 0.3 * INCH
     base = dict(t=t, desired_pose=des, estimated_pose=est, leg_lengths=legs,
                 desired_leg_lengths=dlegs, fk_iterations=np.ones(11), fk_converged=np.ones(11))
-    m = spbm_metrics(dict(base, path="vertical"))
+    m = spbm_metrics(base, "vertical")
     assert m["max_error_z_in"] == pytest.approx(0.1)
     assert m["avg_error_z_in"] == pytest.approx(0.05)
     assert m["max_error_leg1_in"] == pytest.approx(0.2)
     assert "max_error_z_loaded_in" not in m                # no tension logged: never loaded
     tension = np.where(t >= 0.5, 66.7, 0.0)               # loaded for the last 6 samples
-    mc = spbm_metrics(dict(base, path="circle", tension=tension))
+    mc = spbm_metrics(dict(base, tension=tension), "circle")
     assert mc["max_error_leg6_in"] == pytest.approx(0.3) and mc["avg_error_x_in"] == 0.0
     assert {"max_error_x_in", "max_error_y_in", "avg_error_y_in"} <= set(mc)
     assert mc["avg_error_z_loaded_in"] == pytest.approx(0.075)
@@ -228,7 +269,7 @@ def test_spbm_metrics_in_inches():
 
 def test_short_vertical_run_tracks_and_keeps_constraints():
     r = run_spbm("fixed", VerticalPath(), duration=1.0)
-    m = spbm_metrics(r)
+    m = spbm_metrics(r, "vertical")
     assert m["fk_all_converged"] and m["max_fk_iterations"] <= 4
     assert m["max_constraint_gap_m"] < 1e-5
     # FK estimate equals the true pose up to the SAP constraints' compliance (~1e-8 m)
@@ -238,10 +279,36 @@ def test_short_vertical_run_tracks_and_keeps_constraints():
     assert ez[0] < 0 and np.ptp(ez) < 0.05 * abs(ez[0])
 
 
+def test_nominal_leg_mass_is_twice_the_kinetic_energy_of_a_unit_leg_rate():
+    """M_l,ii = 2 T when leg i extends at 1 m/s and the other legs stand still: the pose
+    rate from the IK's Jacobian by central differences (eq. 16), T from Drake's kinetic
+    energy of the plant, which counts the ballscrews' reflected rotor inertia J (2π/lead)²."""
+    pose = VerticalPath().evaluate(0.0)[0]                 # z = 19.7 in, the default pose
+    builder = DiagramBuilder()
+    plant, _ = add_stewart_platform(builder, visual=False)
+    platform = StewartPlatform(plant)
+    ctx = plant.CreateDefaultContext()
+    h = 1e-6
+    dl_da = np.column_stack([(inverse_kinematics(pose + h * e) - inverse_kinematics(pose - h * e))
+                             / (2 * h) for e in np.eye(6)])
+    twice_T = []
+    for i in range(6):
+        platform.set_pose(ctx, pose, np.linalg.solve(dl_da, np.eye(6)[i]))
+        v = plant.GetVelocities(ctx)[platform.prismatic_velocity_indices - plant.num_positions()]
+        np.testing.assert_allclose(v, np.eye(6)[i], atol=1e-6)
+        twice_T.append(2.0 * plant.CalcKineticEnergy(ctx))
+    p = StewartPlantParameters()
+    reflected = p.rotor_inertia * (2 * np.pi / p.screw_lead) ** 2          # 30.6 kg
+    m_hat = nominal_leg_mass()
+    assert m_hat == pytest.approx(np.mean(twice_T), rel=1e-6)
+    assert m_hat > reflected + p.rod_mass        # the rotor and the rod move with the leg
+
+
 def test_fixed_gain_tuning_picks_least_unloaded_error_and_default_gains_follow():
     """The grid search on a short unloaded vertical move: the error is the sag under the
     platform's weight, ∝ 1/Kp, so the stiffest design of the grid wins; damping ties are
-    broken towards ζ = 0.7.  FIXED_GAINS are the result of the default (full-path) grid."""
+    broken towards ζ = 0.7.  FIXED_GAINS are the design rule Kp = m̂ ω², Kd = 2ζω m̂ at the
+    reference model's ω = 10 rad/s, ζ = 0.7 (the default grid's winner), rounded to 0.1."""
     short = VerticalPath(z0=17.2 * INCH, zf=16.8 * INCH, dwell=0.0, return_trip=False,
                          end_hold=0.0)
     m_hat = nominal_leg_mass()
@@ -252,6 +319,6 @@ def test_fixed_gain_tuning_picks_least_unloaded_error_and_default_gains_follow()
     assert 2.4 < err[(6.0, 0.7)] / err[(10.0, 0.7)] < 3.0          # ≈ (10/6)² = 2.78
     assert abs(err[(10.0, 0.5)] - err[(10.0, 1.0)]) < 0.03 * err[(10.0, 0.7)]
     assert sum(r["selected"] for r in table) == 1
-    assert m_hat == pytest.approx(38.88, abs=0.01)
-    assert FIXED_GAINS[0] == pytest.approx(m_hat * 100.0, abs=0.1)
-    assert FIXED_GAINS[1] == pytest.approx(m_hat * 14.0, abs=0.1)
+    assert leg_pd_gains(m_hat, 10.0, 0.7) == pytest.approx((m_hat * 100.0, m_hat * 14.0))
+    assert FIXED_GAINS[0] == pytest.approx(m_hat * 10.0**2, abs=0.05)
+    assert FIXED_GAINS[1] == pytest.approx(2 * 0.7 * 10.0 * m_hat, abs=0.05)

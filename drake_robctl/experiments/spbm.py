@@ -1,7 +1,7 @@
 r"""Document 002 §5: fixed-gain versus MRAC adaptive PD on the Stewart platform (Tables 1-2).
 
 Both study cases run the Fig. 5 scheme
-(:func:`~drake_robctl.plants.stewart_scheme.build_spbm_diagram`): Cartesian trajectory
+(:func:`~drake_robctl.schemes.stewart.spbm_joint_space_control`): Cartesian trajectory
 planner → SPBM inverse kinematics → leg PD → SAP ``MultibodyPlant`` with its six closed
 chains ← payload, and the LDTs feeding the PD and the forward-kinematics observer.  The leg
 forces are eq. (40),
@@ -34,7 +34,7 @@ eqs. (76)-(77) started from them (``*-adaptive``),
 The errors are those of the tables: max and mean of :math:`|e|`, e = desired − actual, with
 the actual pose the forward-kinematics estimate from the LDT lengths (what the paper
 recorded) and the leg errors from the LDTs, in inches
-(:func:`~drake_robctl.plants.stewart_scheme.spbm_metrics`); the ``_loaded`` variants cover
+(:mod:`~drake_robctl.analysis.stewart_tables`); the ``_loaded`` variants cover
 only the samples where the string carries load.  ``spbm-tables`` runs the four cases
 (reusing finished runs of them with the same parameters in the same output folder) and
 draws Tables 1 and 2 with the paper's numbers beside the measured ones.
@@ -42,10 +42,10 @@ draws Tables 1 and 2 with the paper's numbers beside the measured ones.
 Reading of the paper and choices (see also the library modules):
 
 * The paper prints no masses, no adaptation rates and no blend time of the circle; the
-  library's documented defaults are used (:data:`~drake_robctl.plants.stewart_scheme.
-  FIXED_GAINS` from its tuning procedure, :func:`~drake_robctl.plants.stewart_scheme.
-  default_adaptation_rates`, :math:`t_1` = 11.1 s so that the circle is a quarter done at
-  the payload step).
+  library's documented defaults are used (:data:`~drake_robctl.schemes.stewart.FIXED_GAINS`
+  from its tuning procedure, :func:`~drake_robctl.experiments.spbm_tuning.tune_fixed_gains`;
+  :func:`~drake_robctl.schemes.stewart.default_adaptation_rates`; :math:`t_1` = 11.1 s so
+  that the circle is a quarter done at the payload step).
 * Both controllers start at rest in the equilibrium of the initial PD gains holding the
   path's start pose against gravity.  Eq. (40) has no gravity term, so the platform sags
   under its own weight there (z error −0.21 in at the start of the vertical path, −0.26 in
@@ -54,12 +54,17 @@ Reading of the paper and choices (see also the library modules):
   ``time_of_max_error_*_s`` show it).
 * Table 2's fixed-gain leg 6 maximum reads 0.6020 in the scanned table and 0.6620 in the
   text; :data:`PAPER_TABLE2` keeps the text's value (both are far above the adaptive 0.1952).
+
+The module follows the experiment skeleton (parameters, study through
+:mod:`drake_robctl.schemes`, measure, record, figures in
+:mod:`~drake_robctl.experiments.spbm_figures`, claims), except ``spbm-tables``, registered
+directly: its study reads finished runs of the four cases from the output folder, which a
+skeleton study (``study(params)``) cannot see.
 """
 
 from __future__ import annotations
 
 import csv
-import functools
 import io
 import math
 from dataclasses import dataclass
@@ -67,24 +72,24 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.stewart_tables import case_metrics
 from ..atomic_io import atomic_write_text
 from ..kinematics.stewart import INCH
 from ..planners.stewart_paths import CirclePath, VerticalPath
-from ..plants.stewart import add_stewart_platform, StewartPlatform
-from ..plants.stewart_scheme import (FIXED_GAINS, build_spbm_diagram, default_adaptation_rates,
-                                     run_spbm, spbm_metrics)
+from ..plants.stewart import POUND
+from ..schemes import Logs, Scheme
+from ..schemes.stewart import (FIXED_GAINS, PayloadStep, default_adaptation_rates,
+                               simulate_spbm, spbm_joint_space_control, spbm_signals)
 from .registry import (Claim, ClaimResult, Experiment, Parameter, claim_metric, get_experiment,
                        register, register_claim)
 from .runner import is_up_to_date, load_result
-from .schemes import BlockScheme, register_scheme
+from .skeleton import define_experiment
+from .spbm_figures import (animate_case, circle_figures, common_figures, paper_table_figure,
+                           vertical_figures)
 
 __all__ = ["PaperTable", "PAPER_TABLE1", "PAPER_TABLE2", "PAPER_STEADY_ERROR_Z_IN",
            "POUND", "VERTICAL_METRICS", "CIRCLE_METRICS", "SPBM_EXPERIMENTS", "TABLE_CASES",
-           "vertical_path", "circle_path", "spbm_study", "stewart_positions",
-           "paper_table_figure"]
-
-POUND = 0.45359237
-"""One pound (mass) in kilograms."""
+           "SPBMCase", "vertical_path", "circle_path", "study_case", "measure_case"]
 
 
 # ---------------------------------------------------------------------------- paper data
@@ -101,7 +106,7 @@ class PaperTable:
     caption : str
         The table's caption.
     rows : dict
-        Metric name (a key of :func:`~drake_robctl.plants.stewart_scheme.spbm_metrics`) ->
+        Metric name (a key of :func:`~drake_robctl.analysis.stewart_tables.spbm_metrics`) ->
         ``(fixed, adaptive)`` [in].
     labels : dict
         Metric name -> row label as in the paper.
@@ -166,7 +171,7 @@ _V = VerticalPath()
 _C = CirclePath()
 
 
-# ---------------------------------------------------------------------------- study
+# ---------------------------------------------------------------------------- parameters
 def vertical_path(params: dict) -> VerticalPath:
     """The study case 1 path from experiment parameters (inches and seconds)."""
     return VerticalPath(z0=params["z0_in"] * INCH, zf=params["zf_in"] * INCH,
@@ -181,437 +186,7 @@ def circle_path(params: dict) -> CirclePath:
                       end_hold=params["end_hold"])
 
 
-def _nan_loaded(metrics: dict, keys) -> None:
-    for k in keys:
-        for stat in ("max", "avg"):
-            metrics.setdefault(f"{stat}_error_{k}_loaded_in", float("nan"))
-
-
-def _extra_metrics(res: dict, path, kind: str) -> dict:
-    """Metrics beyond :func:`spbm_metrics`: FK accuracy, payload timing, steady state, radial."""
-    t = res["t"]
-    m: dict = {}
-    e_pose = (res["desired_pose"] - res["estimated_pose"]) / INCH
-    fk_err = np.linalg.norm(res["estimated_pose"][:, :3] - res["pose"][:, :3], axis=1) / INCH
-    m["max_fk_position_error_in"] = float(fk_err.max())
-    m["max_fk_orientation_error_rad"] = float(
-        np.abs(res["estimated_pose"][:, 3:] - res["pose"][:, 3:]).max())
-    m["max_true_error_z_in"] = float(np.abs(res["desired_pose"][:, 2] - res["pose"][:, 2]).max()
-                                     / INCH)
-    loaded = res["tension"] > 0.0
-    m["payload_on_time_s"] = float(t[loaded][0]) if loaded.any() else float("nan")
-    m["payload_off_time_s"] = float(t[loaded][-1]) if loaded.any() else float("nan")
-    m["max_tension_n"] = float(res["tension"].max())
-    m["max_leg_force_n"] = float(np.abs(res["leg_forces"]).max())
-    key = "z" if kind == "vertical" else "x"
-    col = 2 if kind == "vertical" else 0
-    m[f"time_of_max_error_{key}_s"] = float(t[np.argmax(np.abs(e_pose[:, col]))])
-    if kind == "vertical":
-        # steady state under full payload: second half of the dwell at z_f (Figs. 8-9)
-        T = path.travel_time
-        win = (t >= T + 0.5 * path.dwell) & (t <= T + path.dwell) & loaded
-        m["steady_error_z_loaded_in"] = float(np.mean(e_pose[win, 2])) if win.any() \
-            else float("nan")
-    else:
-        r = np.hypot(res["estimated_pose"][:, 0] - path.center[0],
-                     res["estimated_pose"][:, 1] - path.center[1])
-        dev = np.abs(r - path.radius) / INCH
-        m["max_radial_error_in"] = float(dev.max())
-        m["avg_radial_error_in"] = float(dev.mean())
-        m["max_radial_error_loaded_in"] = float(dev[loaded].max()) if loaded.any() \
-            else float("nan")
-        m["max_error_xy_in"] = float(np.hypot(e_pose[:, 0], e_pose[:, 1]).max())
-    if "kp_gains" in res:
-        kp = np.diagonal(res["kp_gains"], axis1=1, axis2=2)
-        kd = np.diagonal(res["kd_gains"], axis1=1, axis2=2)
-        m["max_kp_diag"] = float(kp.max())
-        m["min_kd_diag"] = float(kd.min())
-        m["max_kd_diag"] = float(kd.max())
-        m["final_kp_ratio"] = float(np.mean(kp[-1]) / np.mean(np.diag(res["kp0"])))
-    return m
-
-
-def spbm_study(kind: str, controller: str, params: dict) -> dict:
-    """Run one study case with experiment parameters and compute its metrics.
-
-    Parameters
-    ----------
-    kind : {"vertical", "circle"}
-    controller : {"fixed", "adaptive"}
-    params : dict
-        Resolved parameters of the matching ``spbm-*`` experiment.
-
-    Returns
-    -------
-    dict
-        ``result`` (the arrays of :func:`~drake_robctl.plants.stewart_scheme.run_spbm`),
-        ``path``, ``metrics`` and, if adaptive, ``alphas`` (α1, α2).
-    """
-    if kind not in ("vertical", "circle"):
-        raise ValueError(f"kind must be 'vertical' or 'circle', got {kind!r}")
-    path = vertical_path(params) if kind == "vertical" else circle_path(params)
-    mass = params["payload_mass_lb"] * POUND
-    kw = dict(kp=params["kp"], kd=params["kd"], time_step=params["time_step"],
-              log_period=params["log_period"], payload=mass > 0.0)
-    if mass > 0.0:
-        kw["payload_mass"] = mass
-    if kind == "vertical":
-        kw.update(lift_height=params["lift_height_in"] * INCH,
-                  string_stiffness=params["string_stiffness"])
-    else:
-        kw.update(load_time=params["load_time"])
-    alphas = None
-    if controller == "adaptive":
-        a1, a2 = default_adaptation_rates(params["kp"], params["kd"])
-        s = params["adaptation_rate_scale"]
-        alphas = (s * a1, s * a2)
-        kw.update(alpha1=alphas[0], alpha2=alphas[1])
-    res = run_spbm(controller, path, params["duration"], start=params["start"], **kw)
-    metrics = spbm_metrics(res)
-    _nan_loaded(metrics, ("z", "leg1") if kind == "vertical" else ("x", "y", "z", "leg6"))
-    metrics.update(_extra_metrics(res, path, kind))
-    if alphas is not None:
-        metrics["alpha1"], metrics["alpha2"] = alphas
-    return {"result": res, "path": path, "metrics": metrics, "alphas": alphas}
-
-
-# ---------------------------------------------------------------------------- animation
-@functools.lru_cache(maxsize=2)
-def _position_map(time_step: float):
-    from pydrake.systems.framework import DiagramBuilder
-
-    builder = DiagramBuilder()
-    plant, _ = add_stewart_platform(builder, time_step=time_step, visual=False)
-    return plant, StewartPlatform(plant), plant.CreateDefaultContext()
-
-
-def stewart_positions(poses, time_step: float = 1e-3) -> np.ndarray:
-    """Plant positions (N, 25) of the SPBM for platform poses (N, 6).
-
-    Each row is the constraint-consistent state of
-    :meth:`~drake_robctl.plants.stewart.StewartPlatform.set_pose` (leg lengths from the IK,
-    universal-joint angles from the leg directions): the plant state of a run, whose
-    constraint gaps stay below 1e-7 m, up to those gaps.
-    """
-    plant, platform, ctx = _position_map(float(time_step))
-    poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    q = np.empty((poses.shape[0], plant.num_positions()))
-    for k, a in enumerate(poses):
-        platform.set_pose(ctx, a)
-        q[k] = plant.GetPositions(ctx)
-    return q
-
-
-def _animate(ctx, res: dict, path, params: dict, kind: str) -> None:
-    if not ctx.animate:
-        return
-    from pydrake.geometry import Box, Rgba
-    from pydrake.math import RigidTransform
-
-    from ..visualization.animation import animation_html
-
-    t = res["t"]
-    fps = min(20.0, 600.0 / max(float(t[-1] - t[0]), 1e-9))
-    step = max(1, int(round(1.0 / (fps * params["log_period"]))))
-    idx = np.unique(np.r_[np.arange(0, len(t), step), len(t) - 1])
-    tk, poses = t[idx], res["pose"][idx]
-    q = stewart_positions(poses, params["time_step"])
-    _, platform, _ = _position_map(float(params["time_step"]))
-    X_WB = platform.X_WB
-    tq = np.linspace(0.0, path.duration, 400)
-    line_B = path.evaluate(tq)[0][:, :3]
-    line_W = np.array([X_WB @ p for p in line_B]).T
-    tension = res["tension"][idx]
-    weight = max(float(res["tension"].max()), 1e-12)
-    string = 0.25                                  # string length [m], illustration only
-    z_table = (params["lift_height_in"] * INCH if kind == "vertical" else None)
-
-    def setup(meshcat):
-        meshcat.SetLine("spbm/desired_path", np.asfortranarray(line_W), 2.0,
-                        Rgba(0.1, 0.4, 0.9, 1.0))
-        if params["payload_mass_lb"] > 0.0:
-            meshcat.SetObject("spbm/payload", Box(0.12, 0.12, 0.12), Rgba(0.55, 0.55, 0.55, 1.0))
-
-    def on_frame(meshcat, tf, k):
-        if params["payload_mass_lb"] <= 0.0:
-            return
-        j = min(int(np.searchsorted(tk - tk[0], tf)), len(tk) - 1)
-        p = poses[j, :3].copy()
-        if kind == "vertical":
-            p[2] = min(p[2], z_table) + string       # on the table until the string is taut
-        else:
-            p[2] = p[2] + string + (0.0 if tension[j] >= weight else 0.02)   # on its supports
-        meshcat.SetTransform("spbm/payload", RigidTransform(X_WB @ p), time_in_recording=tf)
-
-    html = animation_html(lambda b: add_stewart_platform(b, time_step=params["time_step"]),
-                          tk, q, fps=fps, setup=setup, on_frame=on_frame)
-    ctx.save_html("animation", html)
-
-
-# ---------------------------------------------------------------------------- figures
-def _loaded_spans(ax, t, tension) -> None:
-    on = tension > 0.0
-    if not on.any():
-        return
-    edges = np.flatnonzero(np.diff(np.r_[0, on.astype(int), 0]))
-    for a, b in zip(edges[::2], edges[1::2]):
-        ax.axvspan(t[a], t[b - 1], color="tab:orange", alpha=0.12, lw=0)
-
-
-def _tracking_figure(t, desired, actual, tension, ylabel, title):
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    _loaded_spans(ax, t, tension)
-    ax.plot(t, desired, "--", color="k", lw=1.2, label="desired")
-    ax.plot(t, actual, "-", color="tab:blue", lw=1.3, label="actual (FK from LDTs)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8, title="shaded: payload on", title_fontsize=8)
-    fig.tight_layout()
-    return fig
-
-
-def _error_figure(t, error, tension, ylabel, title, reference=None):
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    _loaded_spans(ax, t, tension)
-    ax.plot(t, error, color="tab:red", lw=1.2)
-    ax.axhline(0.0, color="k", lw=0.6)
-    if reference is not None:
-        ax.axhline(reference[0], color="0.3", ls=":", lw=1.0, label=reference[1])
-        ax.legend(fontsize=8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    return fig
-
-
-def _common_figures(ctx, res, label) -> None:
-    import matplotlib.pyplot as plt
-
-    t = res["t"]
-    fig, ax = plt.subplots(figsize=(7.0, 3.0))
-    ax.plot(t, res["tension"], color="tab:orange")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("string tension (N)")
-    sec = ax.secondary_yaxis("right", functions=(lambda f: f / (POUND * 9.81),
-                                                 lambda lb: lb * POUND * 9.81))
-    sec.set_ylabel("(lbf)")
-    ax.set_title(f"payload, {label}")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    ctx.save_figure(fig, "payload", "String tension: the payload step seen by the platform")
-    fig, ax = plt.subplots(figsize=(7.0, 3.4))
-    _loaded_spans(ax, t, res["tension"])
-    for i in range(6):
-        ax.plot(t, res["leg_forces"][:, i], lw=1.0, label=f"leg {i + 1}")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("leg force τ (N)")
-    ax.set_title(f"actuator forces, {label}")
-    ax.grid(alpha=0.3)
-    ax.legend(ncol=6, fontsize=7)
-    fig.tight_layout()
-    ctx.save_figure(fig, "leg_forces", "Leg forces of eq. (40)")
-    if "kp_gains" in res:
-        fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True)
-        kp = np.diagonal(res["kp_gains"], axis1=1, axis2=2)
-        kd = np.diagonal(res["kd_gains"], axis1=1, axis2=2)
-        for ax, g, name in ((axes[0], kp, "Kp,ii (N/m)"), (axes[1], kd, "Kd,ii (N·s/m)")):
-            _loaded_spans(ax, t, res["tension"])
-            for i in range(6):
-                ax.plot(t, g[:, i], lw=1.0, label=f"leg {i + 1}")
-            ax.set_ylabel(name)
-            ax.grid(alpha=0.3)
-        axes[0].legend(ncol=6, fontsize=7)
-        axes[0].set_title(f"adapted gains (diagonal of Kp, Kd; eqs. 76-77), {label}")
-        axes[1].set_xlabel("time (s)")
-        fig.tight_layout()
-        ctx.save_figure(fig, "gains", "Diagonal of the adapted Kp(t) and Kd(t)")
-    fig, ax = plt.subplots(figsize=(7.0, 3.0))
-    ax.semilogy(res["gap_t"], np.maximum(res["gap"], 1e-16))
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("largest leg-tip gap (m)")
-    ax.set_title("closed-chain constraint gap (SAP ball constraints)")
-    ax.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    ctx.save_figure(fig, "constraint_gap", "Distance between each rod tip and its platform joint")
-
-
-def _vertical_figures(ctx, res, path, controller, label) -> None:
-    t, ten = res["t"], res["tension"]
-    n = "7" if controller == "adaptive" else "6"
-    ctx.save_figure(_tracking_figure(t, res["desired_pose"][:, 2] / INCH,
-                                     res["estimated_pose"][:, 2] / INCH, ten,
-                                     "z (in)  [{B} points down: up = smaller z]",
-                                     f"vertical position, {label}"),
-                    "z_tracking", f"Desired and actual z(t) (paper Fig. {n})")
-    ez = (res["desired_pose"][:, 2] - res["estimated_pose"][:, 2]) / INCH
-    ref = PAPER_STEADY_ERROR_Z_IN[controller]
-    ctx.save_figure(_error_figure(t, ez, ten, "z error z_d − z (in)", f"z error, {label}",
-                                  (ref, f"paper's loaded steady state {ref:+.3f} in")),
-                    "z_error", f"z tracking error (paper Fig. {'9' if n == '7' else '8'})")
-    ctx.save_figure(_tracking_figure(t, res["desired_leg_lengths"][:, 0] / INCH,
-                                     res["leg_lengths"][:, 0] / INCH, ten, "l1 (in)",
-                                     f"length of actuator 1, {label}"),
-                    "leg1_tracking", "Desired and actual length of actuator 1 (paper Figs. "
-                    + ("11)" if n == "7" else "10)"))
-    el = (res["desired_leg_lengths"][:, 0] - res["leg_lengths"][:, 0]) / INCH
-    ctx.save_figure(_error_figure(t, el, ten, "l1 error (in)", f"actuator 1 error, {label}"),
-                    "leg1_error", "Actuator 1 length error (paper Figs. "
-                    + ("13)" if n == "7" else "12)"))
-
-
-def _circle_figures(ctx, res, path, label) -> None:
-    import matplotlib.pyplot as plt
-
-    t, ten = res["t"], res["tension"]
-    d, a = res["desired_pose"] / INCH, res["estimated_pose"] / INCH
-    fig, ax = plt.subplots(figsize=(5.2, 5.2))
-    ax.plot(d[:, 0], d[:, 1], "--", color="k", lw=1.2, label="desired")
-    ax.plot(a[:, 0], a[:, 1], "-", color="tab:blue", lw=1.2, label="actual (FK from LDTs)")
-    on = np.flatnonzero(ten > 0.0)
-    if on.size:
-        ax.plot(a[on[0], 0], a[on[0], 1], "o", color="tab:orange", label="payload on")
-    ax.plot(a[0, 0], a[0, 1], "s", color="tab:green", ms=5, label="start")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (in)")
-    ax.set_ylabel("y (in)")
-    ax.set_title(f"x-y path, {label}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    ctx.save_figure(fig, "xy_path", "Desired and actual motion in the x-y plane (paper Fig. 14)")
-    fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), sharex=True)
-    e = d - a
-    for ax, (j, name) in zip(axes, ((2, "z"), (1, "y"), (0, "x"))):
-        _loaded_spans(ax, t, ten)
-        ax.plot(t, e[:, j], color="tab:red", lw=1.1)
-        ax.axhline(0.0, color="k", lw=0.6)
-        ax.set_ylabel(f"{name} error (in)")
-        ax.grid(alpha=0.3)
-    r = np.hypot(a[:, 0] - path.center[0] / INCH, a[:, 1] - path.center[1] / INCH)
-    _loaded_spans(axes[3], t, ten)
-    axes[3].plot(t, r - path.radius / INCH, color="tab:purple", lw=1.1)
-    axes[3].axhline(0.0, color="k", lw=0.6)
-    axes[3].set_ylabel("radius − R (in)")
-    axes[3].grid(alpha=0.3)
-    axes[0].set_title(f"tracking errors (desired − actual), {label}")
-    axes[3].set_xlabel("time (s)")
-    fig.tight_layout()
-    ctx.save_figure(fig, "errors_xyz", "Errors of z(t), y(t), x(t) (paper Figs. 15-17) and the "
-                    "radial deviation from the circle")
-    ctx.save_figure(_tracking_figure(t, res["desired_leg_lengths"][:, 5] / INCH,
-                                     res["leg_lengths"][:, 5] / INCH, ten, "l6 (in)",
-                                     f"length of actuator 6, {label}"),
-                    "leg6_tracking", "Desired and actual length of actuator 6 (paper Fig. 18)")
-    el = (res["desired_leg_lengths"][:, 5] - res["leg_lengths"][:, 5]) / INCH
-    ctx.save_figure(_error_figure(t, el, ten, "l6 error (in)", f"actuator 6 error, {label}"),
-                    "leg6_error", "Actuator 6 length error (paper Fig. 19)")
-
-
-def _fmt(v) -> str:
-    return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.4f}"
-
-
-def paper_table_figure(table: PaperTable, measured: dict, *, title: str | None = None):
-    """Matplotlib table: the paper's numbers beside the measured ones.
-
-    Parameters
-    ----------
-    table : PaperTable
-    measured : dict
-        Column label -> metrics dict (e.g. ``{"fixed": m_fixed, "adaptive": m_adaptive}``);
-        each column shows ``metrics[row]``, and a ``"... (loaded)"`` column is added for every
-        column whose metrics have the ``_loaded`` variants.
-
-    Returns
-    -------
-    Figure
-    """
-    import matplotlib.pyplot as plt
-
-    cols = ["paper fixed", "paper adaptive"]
-    cells = {k: [_fmt(f), _fmt(a)] for k, (f, a) in table.rows.items()}
-    for lab, m in measured.items():
-        cols.append(f"measured {lab}")
-        for k in table.rows:
-            cells[k].append(_fmt(m.get(k)))
-    for lab, m in measured.items():
-        if any(k.replace("_in", "_loaded_in") in m for k in table.rows):
-            cols.append(f"measured {lab}\n(payload on)")
-            for k in table.rows:
-                cells[k].append(_fmt(m.get(k.replace("_in", "_loaded_in"))))
-    rows = list(table.rows)
-    fig, ax = plt.subplots(figsize=(1.6 + 1.35 * len(cols), 0.9 + 0.36 * len(rows)))
-    ax.axis("off")
-    tab = ax.table(cellText=[cells[k] for k in rows], rowLabels=[table.labels[k] for k in rows],
-                   colLabels=cols, loc="center", cellLoc="center")
-    tab.auto_set_font_size(False)
-    tab.set_fontsize(8.5)
-    tab.scale(1.0, 1.5)
-    for (r, c), cell in tab.get_celld().items():
-        if r == 0:
-            cell.set_height(cell.get_height() * 1.6)
-            cell.set_facecolor("#e8e8e8")
-        elif c in (0, 1):
-            cell.set_facecolor("#f6f1e4")
-    ax.set_title(title or f"{table.name}: {table.caption.lower()} (paper vs measured)",
-                 fontsize=10)
-    if table.notes:
-        fig.text(0.01, 0.01, table.notes, fontsize=7, color="0.3")
-    return fig
-
-
-# ---------------------------------------------------------------------------- experiments
-def _label(controller: str, params: dict) -> str:
-    s = "fixed-gain PD" if controller == "fixed" else "adaptive PD (MRAC)"
-    if controller == "adaptive" and params["adaptation_rate_scale"] != 1.0:
-        s += f", α × {params['adaptation_rate_scale']:g}"
-    if params["payload_mass_lb"] != 15.0:
-        s += f", payload {params['payload_mass_lb']:g} lb"
-    return s
-
-
-def _case_run(exp_id: str):
-    kind, controller, table = SPBM_EXPERIMENTS[exp_id]
-
-    def run(params, ctx):
-        study = spbm_study(kind, controller, params)
-        res, path = study["result"], study["path"]
-        sig = dict(t=res["t"], desired_pose=res["desired_pose"], pose=res["pose"],
-                   estimated_pose=res["estimated_pose"],
-                   desired_leg_lengths=res["desired_leg_lengths"],
-                   leg_lengths=res["leg_lengths"], leg_rates=res["leg_rates"],
-                   leg_forces=res["leg_forces"], tension=res["tension"],
-                   fk_iterations=res["fk_iterations"], gap_t=res["gap_t"], gap=res["gap"])
-        if "kp_gains" in res:
-            sig.update(kp_diag=np.diagonal(res["kp_gains"], axis1=1, axis2=2),
-                       kd_diag=np.diagonal(res["kd_gains"], axis1=1, axis2=2),
-                       kp_final=res["kp_gains"][-1], kd_final=res["kd_gains"][-1])
-        ctx.save_signals("signals", **sig)
-        if ctx.plots:
-            label = _label(controller, params)
-            if kind == "vertical":
-                _vertical_figures(ctx, res, path, controller, label)
-            else:
-                _circle_figures(ctx, res, path, label)
-            _common_figures(ctx, res, label)
-            fig = paper_table_figure(table, {controller: study["metrics"]},
-                                     title=f"{table.name} ({kind}): paper vs this {controller} run")
-            ctx.save_figure(fig, "table", f"{table.name}: the paper's values beside this run's")
-        _animate(ctx, res, path, params, kind)
-        return study["metrics"]
-
-    return run
-
-
-def _common_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
+def _case_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
     full = round((_V if kind == "vertical" else _C).duration, 9)
     ps = [
         Parameter("duration", full, "s", f"simulated time (default: the whole path, {full:.2f} s)",
@@ -665,6 +240,122 @@ def _common_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
     return tuple(ps)
 
 
+
+# ---------------------------------------------------------------------------- study
+@dataclass(frozen=True)
+class SPBMCase:
+    """One simulated study case.
+
+    Attributes
+    ----------
+    kind : {"vertical", "circle"}
+    controller : {"fixed", "adaptive"}
+    path : VerticalPath or CirclePath
+    scheme : Scheme
+        The Fig. 5 scheme that ran.
+    logs : Logs
+        Its scopes and the constraint gap.
+    signals : dict
+        :func:`~drake_robctl.schemes.stewart.spbm_signals` of the logs.
+    alphas : tuple of float or None
+        (α1, α2) of the adaptive controller.
+    """
+
+    kind: str
+    controller: str
+    path: object
+    scheme: Scheme
+    logs: Logs
+    signals: dict
+    alphas: tuple | None
+
+
+def study_case(kind: str, controller: str, params: dict) -> SPBMCase:
+    """Build the Fig. 5 scheme of one study case from experiment parameters and run it.
+
+    Parameters
+    ----------
+    kind : {"vertical", "circle"}
+    controller : {"fixed", "adaptive"}
+    params : dict
+        Resolved parameters of the matching ``spbm-*`` experiment.
+    """
+    if kind not in ("vertical", "circle"):
+        raise ValueError(f"kind must be 'vertical' or 'circle', got {kind!r}")
+    path = vertical_path(params) if kind == "vertical" else circle_path(params)
+    mass = params["payload_mass_lb"] * POUND
+    payload = None
+    if mass > 0.0:
+        payload = (PayloadStep(mass=mass, lift_height=params["lift_height_in"] * INCH,
+                               string_stiffness=params["string_stiffness"])
+                   if kind == "vertical" else PayloadStep(mass=mass,
+                                                          load_time=params["load_time"]))
+    alphas = None
+    if controller == "adaptive":
+        a1, a2 = default_adaptation_rates(params["kp"], params["kd"])
+        s = params["adaptation_rate_scale"]
+        alphas = (s * a1, s * a2)
+    scheme = spbm_joint_space_control(
+        controller, path, kp=params["kp"], kd=params["kd"],
+        alpha1=None if alphas is None else alphas[0],
+        alpha2=None if alphas is None else alphas[1], payload=payload, start=params["start"],
+        time_step=params["time_step"], log_period=params["log_period"])
+    logs = simulate_spbm(scheme, params["duration"])
+    return SPBMCase(kind, controller, path, scheme, logs, spbm_signals(logs), alphas)
+
+
+# ---------------------------------------------------------------------------- measure
+def measure_case(result: SPBMCase, params: dict) -> dict:
+    """Every metric of a study case (:func:`~drake_robctl.analysis.stewart_tables.
+    case_metrics`) and, if adaptive, the rates ``alpha1``, ``alpha2``."""
+    metrics = case_metrics(result.signals, result.path, result.kind, result.scheme.info["kp0"])
+    if result.alphas is not None:
+        metrics["alpha1"], metrics["alpha2"] = result.alphas
+    return metrics
+
+
+# ---------------------------------------------------------------------------- record, figures
+def _record(result: SPBMCase, params: dict, ctx) -> None:
+    res = result.signals
+    sig = dict(t=res["t"], desired_pose=res["desired_pose"], pose=res["pose"],
+               estimated_pose=res["estimated_pose"],
+               desired_leg_lengths=res["desired_leg_lengths"],
+               leg_lengths=res["leg_lengths"], leg_rates=res["leg_rates"],
+               leg_forces=res["leg_forces"], tension=res["tension"],
+               fk_iterations=res["fk_iterations"], gap_t=res["gap_t"], gap=res["gap"])
+    if "kp_gains" in res:
+        sig.update(kp_diag=np.diagonal(res["kp_gains"], axis1=1, axis2=2),
+                   kd_diag=np.diagonal(res["kd_gains"], axis1=1, axis2=2),
+                   kp_final=res["kp_gains"][-1], kd_final=res["kd_gains"][-1])
+    ctx.save_signals("signals", **sig)
+    animate_case(ctx, res, result.path, params, result.kind,
+                 result.scheme.info["platform"].X_WB)
+
+
+def _label(controller: str, params: dict) -> str:
+    s = "fixed-gain PD" if controller == "fixed" else "adaptive PD (MRAC)"
+    if controller == "adaptive" and params["adaptation_rate_scale"] != 1.0:
+        s += f", α × {params['adaptation_rate_scale']:g}"
+    if params["payload_mass_lb"] != 15.0:
+        s += f", payload {params['payload_mass_lb']:g} lb"
+    return s
+
+
+def _figures(result: SPBMCase, params: dict, ctx) -> None:
+    res, kind, controller = result.signals, result.kind, result.controller
+    table = SPBM_EXPERIMENTS[f"spbm-{kind}-{controller}"][2]
+    label = _label(controller, params)
+    if kind == "vertical":
+        vertical_figures(ctx, res, controller, label, PAPER_STEADY_ERROR_Z_IN[controller])
+    else:
+        circle_figures(ctx, res, result.path, label)
+    common_figures(ctx, res, label)
+    fig = paper_table_figure(table, {controller: measure_case(result, params)},
+                             title=f"{table.name} ({kind}): paper vs this {controller} run")
+    ctx.save_figure(fig, "table", f"{table.name}: the paper's values beside this run's")
+
+
+# ---------------------------------------------------------------------------- experiments
 _TITLES = {
     "spbm-vertical-fixed": "SPBM vertical motion with a payload step, fixed-gain PD",
     "spbm-vertical-adaptive": "SPBM vertical motion with a payload step, MRAC adaptive PD",
@@ -672,9 +363,14 @@ _TITLES = {
     "spbm-circle-adaptive": "SPBM circular motion with a payload step, MRAC adaptive PD",
 }
 
+
+def _case(kind: str, controller: str):
+    return lambda params: study_case(kind, controller, params)
+
+
 for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
     _figs = "Figs. 6-13" if _kind == "vertical" else "Figs. 14-19"
-    register(Experiment(
+    define_experiment(
         id=_id, title=_TITLES[_id], source=f"002 §5, {_table.name}, {_figs}",
         description=(
             ("Study case 1: z from 19.7 in up to 14.5 in at 0.4 in/s and back; a 15 lb block on a "
@@ -688,8 +384,9 @@ for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
                "gains (reference model ω = 10 rad/s, ζ = 0.7, Q = 2 I12). ")
             + "Fig. 5 scheme on the SAP plant with its six closed chains; errors in inches of "
               "the FK estimate from the LDTs (max/avg of |e|, all samples and payload-on only)."),
-        parameters=_common_parameters(_kind, _ctrl), run=_case_run(_id),
-        metrics=VERTICAL_METRICS if _kind == "vertical" else CIRCLE_METRICS))
+        parameters=_case_parameters(_kind, _ctrl), study=_case(_kind, _ctrl),
+        measure=measure_case, record=_record, figures=_figures,
+        metrics=VERTICAL_METRICS if _kind == "vertical" else CIRCLE_METRICS)
 
 
 # ---------------------------------------------------------------------------- spbm-tables
@@ -702,8 +399,9 @@ def _case_overrides(exp_id: str, params: dict) -> dict:
     return over
 
 
-def _tables_run(params, ctx):
-    out = Path(ctx.out_dir).parent        # the runner stages each run inside its ``out`` folder
+
+def _tables_study(params: dict, out: Path) -> dict:
+    """The four cases' metrics, from finished runs in ``out`` when allowed, else run."""
     measured, reused = {}, {}
     for exp_id in TABLE_CASES:
         kind, controller, _ = SPBM_EXPERIMENTS[exp_id]
@@ -712,31 +410,43 @@ def _tables_run(params, ctx):
             measured[exp_id] = load_result(exp_id, out).metrics
             reused[exp_id] = True
         else:
-            measured[exp_id] = spbm_study(kind, controller, case)["metrics"]
+            measured[exp_id] = measure_case(study_case(kind, controller, case), case)
             reused[exp_id] = False
-    doc = {"units": "in", "paper_note": {"Table 2": PAPER_TABLE2.notes}, "tables": {},
-           "reused_runs": reused}
-    rows_csv = []
-    metrics = {}
+    return {"measured": measured, "reused": reused}
+
+
+def _table_rows(result: dict):
+    """``(table, kind, metric, row)`` for every row of Tables 1-2: paper beside measured."""
+    measured = result["measured"]
     for table, kind in ((PAPER_TABLE1, "vertical"), (PAPER_TABLE2, "circle")):
         mf, ma = measured[f"spbm-{kind}-fixed"], measured[f"spbm-{kind}-adaptive"]
-        entry = {}
         for k, (pf, pa) in table.rows.items():
             kl = k.replace("_in", "_loaded_in")
-            row = {"paper_fixed": pf, "paper_adaptive": pa,
-                   "measured_fixed": mf.get(k), "measured_adaptive": ma.get(k),
-                   "measured_fixed_loaded": mf.get(kl), "measured_adaptive_loaded": ma.get(kl)}
-            entry[table.labels[k]] = row
-            rows_csv.append({"table": table.name, "error": table.labels[k], **row})
-            for c in ("fixed", "adaptive"):
-                metrics[f"{kind}_{c}_{k}"] = row[f"measured_{c}"]
-                metrics[f"{kind}_{c}_{kl}"] = row[f"measured_{c}_loaded"]
-        doc["tables"][table.name] = entry
-        if ctx.plots:
-            ctx.save_figure(paper_table_figure(table, {"fixed": mf, "adaptive": ma}),
-                            "table1" if table is PAPER_TABLE1 else "table2",
-                            f"{table.name} ({table.caption.lower()}): the paper's numbers beside "
-                            "the measured ones (inches)")
+            yield table, kind, k, {
+                "paper_fixed": pf, "paper_adaptive": pa,
+                "measured_fixed": mf.get(k), "measured_adaptive": ma.get(k),
+                "measured_fixed_loaded": mf.get(kl), "measured_adaptive_loaded": ma.get(kl)}
+
+
+def _tables_measure(result: dict, params: dict) -> dict:
+    metrics = {}
+    for _, kind, k, row in _table_rows(result):
+        kl = k.replace("_in", "_loaded_in")
+        for c in ("fixed", "adaptive"):
+            metrics[f"{kind}_{c}_{k}"] = row[f"measured_{c}"]
+            metrics[f"{kind}_{c}_{kl}"] = row[f"measured_{c}_loaded"]
+    metrics["reused_runs"] = float(sum(result["reused"].values()))
+    return metrics
+
+
+def _tables_record(result: dict, params: dict, ctx) -> None:
+    """``tables.json`` and ``tables.csv``."""
+    doc = {"units": "in", "paper_note": {"Table 2": PAPER_TABLE2.notes}, "tables": {},
+           "reused_runs": result["reused"]}
+    rows_csv = []
+    for table, _, k, row in _table_rows(result):
+        doc["tables"].setdefault(table.name, {})[table.labels[k]] = row
+        rows_csv.append({"table": table.name, "error": table.labels[k], **row})
     ctx.save_json("tables", doc)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(rows_csv[0]))
@@ -745,7 +455,25 @@ def _tables_run(params, ctx):
         w.writerow({k: ("" if v is None else v) for k, v in r.items()})
     atomic_write_text(ctx.path("tables.csv"), buf.getvalue())
     ctx.files.append("tables.csv")
-    metrics["reused_runs"] = float(sum(reused.values()))
+
+
+def _tables_figures(result: dict, params: dict, ctx) -> None:
+    measured = result["measured"]
+    for table, kind in ((PAPER_TABLE1, "vertical"), (PAPER_TABLE2, "circle")):
+        mf, ma = measured[f"spbm-{kind}-fixed"], measured[f"spbm-{kind}-adaptive"]
+        ctx.save_figure(paper_table_figure(table, {"fixed": mf, "adaptive": ma}),
+                        "table1" if table is PAPER_TABLE1 else "table2",
+                        f"{table.name} ({table.caption.lower()}): the paper's numbers beside "
+                        "the measured ones (inches)")
+
+
+def _tables_run(params: dict, ctx) -> dict:
+    # the runner stages each run inside its ``out`` folder: the cases' runs are beside it
+    result = _tables_study(params, Path(ctx.out_dir).parent)
+    metrics = _tables_measure(result, params)
+    _tables_record(result, params, ctx)
+    if ctx.plots:
+        _tables_figures(result, params, ctx)
     return metrics
 
 
@@ -880,21 +608,3 @@ for _table, _kind in ((PAPER_TABLE1, "vertical"), (PAPER_TABLE2, "circle")):
             paper_value=f"{_pa:.4f} in (adaptive) vs {_pf:.4f} in (fixed)",
             experiments=(f"spbm-{_kind}-fixed", f"spbm-{_kind}-adaptive"),
             evaluate=_pair_judge(_kind, _key)))
-
-
-# ---------------------------------------------------------------------------- block schemes
-def _scheme(controller: str):
-    def build():
-        return build_spbm_diagram(controller, "vertical", log=False)[0]
-    return build
-
-
-register_scheme(BlockScheme(
-    "spbm_fig5_adaptive", "002 Fig. 5",
-    "Joint-space adaptive control of the SPBM: Cartesian trajectory planner → inverse "
-    "kinematics → adaptive PD (eqs. 40, 76-77) → SPBM (SAP plant, closed chains) ← payload; "
-    "LDTs → PD and forward kinematics", _scheme("adaptive")))
-register_scheme(BlockScheme(
-    "spbm_fig5_fixed", "002 Fig. 5 (fixed gains)",
-    "The same scheme with the fixed-gain leg PD (the paper's comparison controller)",
-    _scheme("fixed")))

@@ -41,6 +41,7 @@ is a diagram block, :class:`StringPayload` (lifted when the platform passes z = 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -70,11 +71,16 @@ __all__ = [
     "StringPayload",
     "TimedPayload",
     "PAYLOAD_MASS",
+    "POUND",
+    "stewart_positions",
     "pose_to_transform",
     "transform_to_pose",
 ]
 
-PAYLOAD_MASS = 15.0 * 0.45359237
+POUND = 0.45359237
+"""One pound (mass) in kilograms."""
+
+PAYLOAD_MASS = 15.0 * POUND
 """The ~15 lb cinder block of document 002 §5, in kg (6.80 kg)."""
 
 _X_B_FLIP = RotationMatrix.MakeXRotation(np.pi)
@@ -482,6 +488,29 @@ class StewartPlatform:
         return sol.x
 
 
+@functools.lru_cache(maxsize=2)
+def _position_map(time_step: float):
+    builder = DiagramBuilder()
+    plant, _ = add_stewart_platform(builder, time_step=time_step, visual=False)
+    return plant, StewartPlatform(plant), plant.CreateDefaultContext()
+
+
+def stewart_positions(poses, time_step: float = 1e-3) -> np.ndarray:
+    """Plant positions (N, 25) of the SPBM for platform poses (N, 6).
+
+    Each row is the constraint-consistent state of :meth:`StewartPlatform.set_pose` (leg
+    lengths from the IK, universal-joint angles from the leg directions): the plant state of
+    a run, whose constraint gaps stay below 1e-7 m, up to those gaps.  For animations.
+    """
+    plant, platform, ctx = _position_map(float(time_step))
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    q = np.empty((poses.shape[0], plant.num_positions()))
+    for k, a in enumerate(poses):
+        platform.set_pose(ctx, a)
+        q[k] = plant.GetPositions(ctx)
+    return q
+
+
 class LegLengthSensor(LeafSystem):
     """The six linear displacement transducers (LDTs): leg lengths and rates from the plant state.
 
@@ -654,7 +683,7 @@ class _PayloadBase(_PlatformStateReader):
         """The same load as generalized forces (nv) for ``applied_generalized_force``:
         :math:`(r_{PA}\\times F,\\ F)` on the platform's free-body velocities
         :math:`(\\omega_W, v_W)`, zero elsewhere.  Cheaper to evaluate than the abstract
-        port; :func:`~drake_robctl.plants.stewart_scheme.build_spbm_diagram` uses it."""
+        port; :func:`~drake_robctl.schemes.stewart.spbm_joint_space_control` uses it."""
         return self._generalized
 
     def get_output_port_tension(self):

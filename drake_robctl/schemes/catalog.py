@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..registry import Registry, UnknownIdError
+from . import stewart
 
 __all__ = ["SchemeEntry", "CATALOG", "SCHEMES", "UnknownSchemeError"]
 
@@ -57,6 +58,15 @@ CATALOG: tuple[SchemeEntry, ...] = (
     # ---- document 003 (disturbance observers) ---------------------------------------------
     # ---- end 003 --------------------------------------------------------------------------
     # ---- document 002 (Stewart platform) --------------------------------------------------
+    SchemeEntry("spbm_fig5_adaptive", "002", "Fig. 5",
+                "Joint-space adaptive control of the SPBM: Cartesian trajectory planner → "
+                "inverse kinematics → adaptive PD (eqs. 40, 76-77) → SPBM (SAP plant, closed "
+                "chains) ← payload; LDTs → PD and forward kinematics",
+                lambda: stewart.spbm_joint_space_control("adaptive", "vertical",
+                                                         log_period=None)),
+    SchemeEntry("spbm_fig5_fixed", "002", "Fig. 5 (fixed gains)",
+                "The same scheme with the fixed-gain leg PD (the paper's comparison controller)",
+                lambda: stewart.spbm_joint_space_control("fixed", "vertical", log_period=None)),
     # ---- end 002 --------------------------------------------------------------------------
 )
 
