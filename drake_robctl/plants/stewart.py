@@ -37,6 +37,12 @@ The payload of document 002 §5 (a ~15 lb block on a string) is *not* part of th
 is a diagram block, :class:`StringPayload` (lifted when the platform passes z = 17 in) or
 :class:`TimedPayload` (supports removed at a given time), feeding the plant's
 ``applied_generalized_force`` input (or ``applied_spatial_force``).
+
+The module is longer than most (~800 lines) because it is one plant: the builder, the
+state utilities of :class:`StewartPlatform` (pose ↔ 25 positions, mass and gravity in pose
+and leg coordinates, the PD rest pose) and the blocks that read the plant's state (LDTs,
+true pose, payloads) share the plant's frames and indices; splitting them would spread one
+model over several files.
 """
 
 from __future__ import annotations

@@ -317,7 +317,7 @@ def simulate_spbm(scheme: Scheme, duration: float | None = None, *, record_gaps:
     plant_ctx = platform.plant.GetMyMutableContextFromRoot(context)
     gap_t, gap = [], []
 
-    def record_gap(_t=0.0, _duration=T):
+    def record_gap(*_progress) -> None:        # also simulate_scheme's progress(t, duration)
         gap_t.append(context.get_time())
         gap.append(float(platform.constraint_gaps(plant_ctx).max()))
 
