@@ -7,7 +7,9 @@ An experiment is five parts, each a plain function, composed here into the regis
   (names, defaults, units, ranges: the command line's interface);
 * **study** ``study(params) -> result``: builds the block scheme through
   :mod:`drake_robctl.schemes`, simulates it and returns what was computed (logs, scheme,
-  trajectory, ...), no files written;
+  trajectory, ...), no files written (an experiment that collects other experiments' finished
+  runs, such as ``spbm-tables``, declares ``reads_runs=True`` and gets
+  ``study(params, ctx)``, ``ctx`` telling where the runs are);
 * **measure** ``measure(result, params) -> dict``: the metrics, a flat mapping of names to
   numbers;
 * **figures** ``figures(result, params, ctx)``: the pictures (called only when the run wants
@@ -34,7 +36,8 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
                       measure: Callable[[Any, dict], Mapping[str, float]],
                       figures: Callable[[Any, dict, Any], None] | None = None,
                       record: Callable[[Any, dict, Any], None] | None = None,
-                      metrics: tuple[str, ...] = (), tags: tuple[str, ...] = ()) -> Experiment:
+                      metrics: tuple[str, ...] = (), tags: tuple[str, ...] = (),
+                      reads_runs: bool = False) -> Experiment:
     """Register an experiment made of a study, its metrics, figures and recorded signals.
 
     Parameters
@@ -43,7 +46,7 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
         As :class:`~drake_robctl.experiments.registry.Experiment`.
     parameters : tuple of Parameter
     study : callable
-        ``study(params) -> result``.
+        ``study(params) -> result`` (``study(params, ctx)`` with ``reads_runs``).
     measure : callable
         ``measure(result, params) -> metrics``.
     figures : callable, optional
@@ -53,6 +56,9 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
     metrics : tuple of str
         The metric names the experiment guarantees.
     tags : tuple of str
+    reads_runs : bool
+        The study reads finished runs of other experiments beside this run's folder
+        (``ctx.out_dir.parent``) and is called as ``study(params, ctx)``.
 
     Returns
     -------
@@ -61,7 +67,7 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
     """
 
     def run(params: dict, ctx) -> Mapping[str, float]:
-        result = study(params)
+        result = study(params, ctx) if reads_runs else study(params)
         values = measure(result, params)
         if record is not None:
             record(result, params, ctx)

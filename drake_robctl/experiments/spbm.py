@@ -57,9 +57,8 @@ Reading of the paper and choices (see also the library modules):
 
 The module follows the experiment skeleton (parameters, study through
 :mod:`drake_robctl.schemes`, measure, record, figures in
-:mod:`~drake_robctl.experiments.spbm_figures`, claims), except ``spbm-tables``, registered
-directly: its study reads finished runs of the four cases from the output folder, which a
-skeleton study (``study(params)``) cannot see.
+:mod:`~drake_robctl.experiments.spbm_figures`, claims); ``spbm-tables`` is a skeleton
+experiment whose study reads the four cases' finished runs beside its own (``reads_runs``).
 """
 
 from __future__ import annotations
@@ -80,8 +79,7 @@ from ..plants.stewart import POUND
 from ..schemes import Logs, Scheme
 from ..schemes.stewart import (FIXED_GAINS, PayloadStep, default_adaptation_rates,
                                simulate_spbm, spbm_joint_space_control, spbm_signals)
-from .registry import (Claim, ClaimResult, Experiment, Parameter, claim_metric, get_experiment,
-                       register, register_claim)
+from .registry import Claim, ClaimResult, Parameter, claim_metric, get_experiment, register_claim
 from .runner import is_up_to_date, load_result
 from .skeleton import define_experiment
 from .spbm_figures import (animate_case, circle_figures, common_figures, paper_table_figure,
@@ -400,8 +398,10 @@ def _case_overrides(exp_id: str, params: dict) -> dict:
 
 
 
-def _tables_study(params: dict, out: Path) -> dict:
-    """The four cases' metrics, from finished runs in ``out`` when allowed, else run."""
+def _tables_study(params: dict, ctx) -> dict:
+    """The four cases' metrics, from finished runs beside this run when allowed, else run."""
+    # the runner stages each run inside its ``out`` folder: the cases' runs are beside it
+    out = Path(ctx.out_dir).parent
     measured, reused = {}, {}
     for exp_id in TABLE_CASES:
         kind, controller, _ = SPBM_EXPERIMENTS[exp_id]
@@ -467,21 +467,11 @@ def _tables_figures(result: dict, params: dict, ctx) -> None:
                         "the measured ones (inches)")
 
 
-def _tables_run(params: dict, ctx) -> dict:
-    # the runner stages each run inside its ``out`` folder: the cases' runs are beside it
-    result = _tables_study(params, Path(ctx.out_dir).parent)
-    metrics = _tables_measure(result, params)
-    _tables_record(result, params, ctx)
-    if ctx.plots:
-        _tables_figures(result, params, ctx)
-    return metrics
-
-
 _TABLE_METRICS = tuple(f"{kind}_{c}_{k}" for table, kind in ((PAPER_TABLE1, "vertical"),
                                                              (PAPER_TABLE2, "circle"))
                        for k in table.rows for c in ("fixed", "adaptive"))
 
-register(Experiment(
+define_experiment(
     id="spbm-tables", title="SPBM Tables 1-2: paper vs measured, fixed and adaptive PD",
     source="002 §5, Tables 1-2",
     description=("Runs the four study cases (spbm-vertical-fixed/-adaptive, "
@@ -503,7 +493,8 @@ register(Experiment(
         Parameter("reuse_runs", True, "", "reuse finished case runs with the same parameters "
                   "found in the output folder"),
     ),
-    run=_tables_run, metrics=_TABLE_METRICS))
+    study=_tables_study, measure=_tables_measure, record=_tables_record,
+    figures=_tables_figures, reads_runs=True, metrics=_TABLE_METRICS)
 
 
 # ---------------------------------------------------------------------------- claims

@@ -116,6 +116,17 @@ class SchemeAssembly:
         self.plants[name] = self.add(name, plant)
         return self.plants[name]
 
+    def record(self, role: str, system: System, *, plant: bool = False) -> System:
+        """Record a block that a Drake helper already added to :attr:`builder` (e.g.
+        ``AddMultibodyPlant``, ``MeshcatVisualizer.AddToBuilder``) under ``role``; with
+        ``plant=True`` it is also a simulated plant (keyed by its own name)."""
+        if role in self.blocks:
+            raise ValueError(f"scheme {self.name!r} already has a block {role!r}")
+        self.blocks[role] = system
+        if plant:
+            self.plants[system.get_name()] = system
+        return system
+
     def keep(self, *models) -> None:
         """Keep the controllers' model plants alive with the scheme."""
         self.models.extend(models)

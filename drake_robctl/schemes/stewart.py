@@ -225,8 +225,8 @@ def spbm_joint_space_control(controller: str = "adaptive", path="vertical", *,
     # SPBM (AddMultibodyPlant adds the plant and its scene graph to the builder)
     plant, scene_graph = add_stewart_platform(s.builder, geometry, time_step=time_step,
                                               parameters=parameters)
-    s.plants[plant.get_name()] = s.blocks["plant"] = plant
-    s.blocks["scene_graph"] = scene_graph
+    s.record("plant", plant, plant=True)
+    s.record("scene_graph", scene_graph)
     platform = StewartPlatform(plant, geometry, parameters)
     s.connect(ctrl.get_output_port_leg_forces(), plant.get_actuation_input_port())
     # payload
@@ -269,7 +269,7 @@ def spbm_joint_space_control(controller: str = "adaptive", path="vertical", *,
             s.scope("kp_gains", ctrl.get_output_port_kp_gains(), log_period)
             s.scope("kd_gains", ctrl.get_output_port_kd_gains(), log_period)
     if meshcat is not None:
-        s.blocks["visualizer"] = MeshcatVisualizer.AddToBuilder(s.builder, scene_graph, meshcat)
+        s.record("visualizer", MeshcatVisualizer.AddToBuilder(s.builder, scene_graph, meshcat))
 
     def initialize(context) -> None:
         a_des0 = the_path.evaluate(0.0)[0]
