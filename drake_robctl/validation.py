@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["as_gain_matrix", "as_vector", "check_positive", "check_finite", "check_in_range"]
+__all__ = ["as_gain_matrix", "as_vector", "as_rotation_matrix", "as_transform_matrix",
+           "check_positive", "check_finite", "check_in_range"]
+
+#: Largest ``|R^T R - I|`` entry accepted for a rotation matrix.
+ROTATION_TOLERANCE = 1e-9
 
 
 def as_vector(name: str, value, size: int | None = None) -> np.ndarray:
@@ -83,3 +87,68 @@ def check_in_range(name: str, value, low: float, high: float) -> float:
     if not (low <= v <= high):
         raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
     return v
+
+
+def as_rotation_matrix(name: str, R) -> np.ndarray:
+    r"""Return a rotation as a proper ``(3, 3)`` rotation matrix.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the error message.
+    R : RotationMatrix or (3, 3) array_like
+        The rotation.
+
+    Raises
+    ------
+    ValueError
+        If ``R`` is not 3×3, holds NaN/inf, or is not a proper rotation
+        (:math:`|R^T R - I| \le 10^{-9}` entrywise and :math:`\det R > 0`); the message
+        names ``name``.
+    """
+    from pydrake.math import RotationMatrix   # here: this module is imported by light modules too
+
+    if isinstance(R, RotationMatrix):
+        return R.matrix()
+    arr = np.asarray(R, dtype=float)
+    if arr.shape != (3, 3):
+        raise ValueError(f"{name} must be a 3x3 rotation matrix or a RotationMatrix, got shape {arr.shape}")
+    check_finite(name, arr)
+    if np.abs(arr.T @ arr - np.eye(3)).max() > ROTATION_TOLERANCE or np.linalg.det(arr) <= 0.0:
+        raise ValueError(f"{name} must be a proper rotation matrix (R^T R = I, det R = +1)")
+    return arr
+
+
+def as_transform_matrix(name: str, T, *, allow_none: bool = False) -> np.ndarray:
+    """Return a rigid transform as a ``(4, 4)`` homogeneous matrix (a new array).
+
+    Parameters
+    ----------
+    name : str
+        Parameter name used in the error message.
+    T : RigidTransform, (4, 4) array_like, or None
+        The transform; ``None`` is the identity when ``allow_none``.
+    allow_none : bool
+        Accept ``None`` as the identity.
+
+    Raises
+    ------
+    ValueError
+        If ``T`` is not 4×4, holds NaN/inf, its last row is not ``[0, 0, 0, 1]`` or its
+        rotation block is not proper (:func:`as_rotation_matrix`); the message names ``name``.
+    """
+    from pydrake.math import RigidTransform
+
+    if T is None and allow_none:
+        return np.eye(4)
+    if isinstance(T, RigidTransform):
+        return T.GetAsMatrix4()
+    arr = np.array(T, dtype=float)
+    if arr.shape != (4, 4):
+        raise ValueError(f"{name} must be a RigidTransform or a 4x4 homogeneous transform, "
+                         f"got shape {arr.shape}")
+    check_finite(name, arr)
+    if np.abs(arr[3] - np.array([0.0, 0.0, 0.0, 1.0])).max() > 1e-12:
+        raise ValueError(f"{name} must have last row [0, 0, 0, 1], got {arr[3]}")
+    as_rotation_matrix(f"{name}[:3, :3]", arr[:3, :3])
+    return arr

@@ -75,6 +75,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_robctl.plants.puma560_data import JOINT_LIMITS, PUMA560_LINKS
+from drake_robctl.rotations import orientation_error_into
 
 __all__ = [
     "CONFIGURATIONS",
@@ -812,30 +813,10 @@ class IKResult:
     min_singular_value: float
 
 
-def _rotation_vector(R: np.ndarray) -> np.ndarray:
-    """Axis-angle vector θ·a of a rotation matrix, θ in [0, π]."""
-    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    s = 0.5 * np.linalg.norm(v)
-    c = 0.5 * (np.trace(R) - 1.0)
-    theta = math.atan2(s, c)
-    if theta < 1e-6:
-        return 0.5 * v * (1.0 + theta**2 / 6.0)
-    if theta < np.pi - 1e-4:
-        return v * (theta / (2.0 * s))
-    # near pi: R + R^T - 2c I = 2(1 - c) a a^T
-    B = 0.5 * (R + R.T) - c * np.eye(3)
-    k = int(np.argmax(np.diag(B)))
-    axis = B[:, k] / math.sqrt(max(B[k, k], 1e-300))
-    axis /= np.linalg.norm(axis)
-    if axis @ v < 0.0:
-        axis = -axis
-    return theta * axis
-
-
 def _pose_error(T_goal: np.ndarray, T: np.ndarray) -> np.ndarray:
     e = np.empty(6)
     e[:3] = T_goal[:3, 3] - T[:3, 3]
-    e[3:] = _rotation_vector(T_goal[:3, :3] @ T[:3, :3].T)
+    orientation_error_into(T_goal[:3, :3], T[:3, :3], e[3:])
     return e
 
 

@@ -20,44 +20,26 @@ import warnings
 
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RotationMatrix
 from pydrake.trajectories import PiecewisePolynomial, PiecewiseQuaternionSlerp
 
 from drake_robctl.planners.joint_space import lspb_polynomial
 from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory, check_times
-from drake_robctl.validation import as_vector, check_finite, check_positive
+from drake_robctl.rotations import rotation_from_vector
+from drake_robctl.validation import (as_rotation_matrix, as_transform_matrix, as_vector, check_finite,
+                                     check_positive)
 
 __all__ = [
-    "ctraj", "cartesian_line", "cartesian_circle", "to_joint_trajectory",
+    "ctraj", "ctraj_displaced", "cartesian_line", "cartesian_circle", "to_joint_trajectory",
     "UnreachablePathError", "SingularPathWarning", "ctraj_source",
 ]
 
 
 # ====================================================================== inputs
-def _as_rotation(name: str, R) -> np.ndarray:
-    if isinstance(R, RotationMatrix):
-        return R.matrix()
-    arr = np.asarray(R, dtype=float)
-    if arr.shape != (3, 3):
-        raise ValueError(f"{name} must be a 3x3 rotation matrix or a RotationMatrix, got shape {arr.shape}")
-    check_finite(name, arr)
-    if np.abs(arr.T @ arr - np.eye(3)).max() > 1e-9 or np.linalg.det(arr) <= 0.0:
-        raise ValueError(f"{name} must be a proper rotation matrix (R^T R = I, det R = +1)")
-    return arr
-
-
 def _as_pose(name: str, T) -> tuple[np.ndarray, np.ndarray]:
     """``(p, R)`` of a RigidTransform or a 4x4 homogeneous transform."""
-    if isinstance(T, RigidTransform):
-        return T.translation().copy(), T.rotation().matrix()
-    arr = np.asarray(T, dtype=float)
-    if arr.shape != (4, 4):
-        raise ValueError(f"{name} must be a 4x4 homogeneous transform or a RigidTransform, "
-                         f"got shape {arr.shape}")
-    check_finite(name, arr)
-    if np.abs(arr[3] - np.array([0.0, 0.0, 0.0, 1.0])).max() > 1e-12:
-        raise ValueError(f"{name} must have last row [0, 0, 0, 1], got {arr[3]}")
-    return arr[:3, 3].copy(), _as_rotation(f"{name}[:3, :3]", arr[:3, :3])
+    arr = as_transform_matrix(name, T)
+    return arr[:3, 3].copy(), arr[:3, :3]
 
 
 # ====================================================================== paths
@@ -177,6 +159,44 @@ def ctraj(T0, T1, t, *, v=None) -> CartesianTrajectory:
     return _sample_path(t, _TimeScaledPath(sigma, _SegmentGeometry(p0, p1, R0, R1, 1.0)))
 
 
+def ctraj_displaced(T0, displacement, rotation, move_time: float, *,
+                    sample_rate: float = 100.0) -> CartesianTrajectory:
+    r""":func:`ctraj` from ``T0`` to the pose displaced by ``displacement`` and turned by ``rotation``.
+
+    .. math::
+
+        p_1 = p_0 + \Delta p, \qquad R_1 = \exp([r]_\times)\,R_0,
+
+    with :math:`r` a rotation vector in the base frame
+    (:func:`~drake_robctl.rotations.rotation_from_vector`), sampled at
+    ``max(3, round(move_time · sample_rate) + 1)`` uniform times over ``[0, move_time]``.
+
+    Parameters
+    ----------
+    T0 : (4, 4) array_like or RigidTransform
+        Start pose.
+    displacement : (3,) array_like
+        :math:`\Delta p = p_1 - p_0` (m).
+    rotation : (3,) array_like
+        :math:`r` (rad).
+    move_time : float
+        Duration of the move (s), > 0.
+    sample_rate : float
+        Samples per second (Hz), > 0.
+
+    Returns
+    -------
+    CartesianTrajectory
+    """
+    move_time = check_positive("move_time", move_time)
+    sample_rate = check_positive("sample_rate", sample_rate)
+    T0 = as_transform_matrix("T0", T0)
+    T1 = T0.copy()
+    T1[:3, 3] += as_vector("displacement", displacement, 3)
+    T1[:3, :3] = rotation_from_vector(rotation) @ T0[:3, :3]
+    return ctraj(T0, T1, np.linspace(0.0, move_time, max(3, int(round(move_time * sample_rate)) + 1)))
+
+
 def cartesian_line(p0, p1, R, t, *, v=None) -> CartesianTrajectory:
     r"""Straight segment from ``p0`` to ``p1`` at constant orientation ``R``, lspb timing.
 
@@ -206,7 +226,7 @@ def cartesian_line(p0, p1, R, t, *, v=None) -> CartesianTrajectory:
     t = check_times("t", t)
     p0 = as_vector("p0", p0, 3)
     p1 = as_vector("p1", p1, 3)
-    R = _as_rotation("R", R)
+    R = as_rotation_matrix("R", R)
     L = float(np.linalg.norm(p1 - p0))
     sigma = lspb_polynomial(0.0, L, t[0], t[-1], v=v)
     return _sample_path(t, _TimeScaledPath(sigma, _SegmentGeometry(p0, p1, R, R, L)))
@@ -277,7 +297,7 @@ def cartesian_circle(centre, radius: float, normal, R, t, *, start_angle: float 
     if np.linalg.norm(normal) < 1e-12:
         raise ValueError("normal must be a nonzero vector")
     normal = normal / np.linalg.norm(normal)
-    R = _as_rotation("R", R)
+    R = as_rotation_matrix("R", R)
     start_angle = float(start_angle)
     check_finite("start_angle", start_angle)
     sweep = float(sweep)
