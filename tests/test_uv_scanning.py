@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from drake_robctl.experiments import ch6_uv_scanning as ch6
 from drake_robctl.experiments.registry import get_experiment
 from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
@@ -16,6 +17,9 @@ from drake_robctl.planners.uv_scan import (LAMP_HALF_ANGLE, CylindricalPatch, Pl
                                            cylinder_footprint, lamp_surface_errors, lit_points,
                                            plan_cylinder_scan, plan_plane_scan, plane_footprint_side,
                                            scan_joint_trajectory)
+from drake_robctl.plants.puma560 import UNCERTAIN_PUMA
+from drake_robctl.schemes import simulate_scheme
+from drake_robctl.schemes.uv_scan import build_uv_scan_scheme
 
 TAN = math.tan(LAMP_HALF_ANGLE)
 TABLE = PlanarPatch(centre=(0.55, 0.0, -0.35), normal=(0, 0, 1), u_axis=(0, 1, 0), length=0.4, width=0.3)
@@ -158,6 +162,46 @@ def test_unreachable_surface_raises_naming_the_first_failing_point():
 
 
 # ---------------------------------------------------------------------- closed loop
+def wires(diagram) -> set[tuple[str, str, str, str]]:
+    """The diagram's connections as (source block, output port, destination block, input port)."""
+    return {(src.get_name(), src.get_output_port(out).get_name(), dst.get_name(),
+             dst.get_input_port(inp).get_name())
+            for (dst, inp), (src, out) in diagram.connection_map().items()}
+
+
+@pytest.mark.parametrize("law", ["inverse_dynamics", "pd_gravity"])
+def test_uv_scan_scheme_plays_the_joint_scan_into_the_law_and_the_puma(law):
+    jtraj = scan_joint_trajectory(plan_plane_scan(TABLE, 0.2, duration=2.0))
+    scheme = build_uv_scan_scheme(jtraj, joint_law=law, kp=400.0, kd=40.0)
+    expected = {("scan_joint_trajectory", "desired_state", law, "desired_state"),
+                ("puma560", "state", law, "estimated_state"),
+                (law, "actuation", "puma560", "actuation"),
+                ("puma560", "state", "state_log", "data")}
+    if law == "inverse_dynamics":
+        expected.add(("scan_joint_trajectory", "desired_acceleration", law, "desired_acceleration"))
+    assert wires(scheme.diagram) == expected
+    # the robot starts on the scan: position and velocity of its first sample
+    plant = scheme.plant
+    x0 = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(scheme.create_context()))
+    np.testing.assert_array_equal(x0, np.concatenate([jtraj.q[0], jtraj.qd[0]]))
+    with pytest.raises(ValueError, match="joint_law"):
+        build_uv_scan_scheme(jtraj, joint_law="sliding_mode")
+
+
+def test_uv_scan_on_the_uncertain_model_tracks_worse_than_on_the_exact_one():
+    """Continuous inverse dynamics on the exact model makes the error dynamics linear and
+    unforced from a zero initial error, so the scan is tracked to the integrator's accuracy; with
+    the uncertain link-2 model (+20 % mass, +30 % inertia) a residual error remains."""
+    jtraj = scan_joint_trajectory(plan_plane_scan(TABLE, 0.2, duration=2.0))
+    errors = []
+    for perturbation in (None, UNCERTAIN_PUMA):
+        scheme = build_uv_scan_scheme(jtraj, model_perturbation=perturbation, period=None)
+        logs = simulate_scheme(scheme, 0.5)
+        errors.append(np.abs(logs.state[:, :6] - jtraj.sample(logs.time("state"))[0]).max())
+    exact, uncertain = errors
+    assert exact < 1e-6 and uncertain > 1e-4
+
+
 @pytest.mark.parametrize("kind", ["plane", "cylinder"])
 def test_executed_scan_covers_the_surface_with_small_distance_error(kind, tmp_path):
     res = run_experiment(f"ch6-uv-scan-{kind}", {"duration": 4.0}, tmp_path, animate=kind == "plane")
@@ -194,11 +238,9 @@ class RecordingMeshcat:
 
 
 def test_animation_tiles_turn_on_when_their_area_is_lit():
-    from drake_robctl.experiments import ch6_uv_scanning as ch6
-
     params = get_experiment("ch6-uv-scan-plane").resolve({"duration": 3.0})
-    res = ch6.run_uv_scan("plane", params)
-    setup, on_frame = ch6.scene_callbacks(res, "plane")
+    run = ch6.study("plane", params)
+    setup, on_frame = ch6.scene_callbacks(run)
     mc = RecordingMeshcat()
     setup(mc)
     assert {"uv/surface", "uv/lamp/pyramid"} <= mc.objects
@@ -206,7 +248,7 @@ def test_animation_tiles_turn_on_when_their_area_is_lit():
     frames = np.linspace(0.0, 3.0, 61)
     for k, tf in enumerate(frames):
         on_frame(mc, tf, k)
-    lit_times = ch6._tile_lit_times(res)
+    lit_times = ch6.tile_lit_times(run)
     assert np.isfinite(lit_times).all() and np.count_nonzero(lit_times > 0.0) > 350
     for i in (0, 57, 210, 399):
         events = mc.visible[f"uv/tiles/{i}"]
@@ -217,7 +259,7 @@ def test_animation_tiles_turn_on_when_their_area_is_lit():
     # the pyramid follows the flange
     t_mid = 1.5
     X = dict(mc.transforms["uv/lamp"])[t_mid]
-    q_mid = np.array([np.interp(t_mid, res["t"], res["q"][:, j]) for j in range(6)])
+    q_mid = np.array([np.interp(t_mid, run.t, run.q[:, j]) for j in range(6)])
     np.testing.assert_allclose(X.GetAsMatrix4(), kin.fkine(q_mid), atol=1e-12)
 
 

@@ -1,15 +1,14 @@
-"""Workspace control (document 001, ch. 5): orientation error, the two workspace laws against
-closed forms, regulation of a pose, the damped inverse near a singularity, the report's
-IK-at-a-lower-rate scheme, and the chapter-5 experiments."""
+"""Workspace control (document 001, ch. 5): the two workspace laws against closed forms, the
+one base class and its first-sample rule, regulation of a pose, the damped inverse near a
+singularity, the report's IK-at-a-lower-rate scheme, the chapter-5 block schemes' wiring,
+and the chapter-5 experiments.  (The orientation error itself: tests/test_rotations.py.)"""
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
 import pytest
-from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
@@ -17,82 +16,26 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 import puma_reference as ref
-from drake_robctl.controllers import InverseDynamicsController, PDGravityController
-from drake_robctl.controllers.ik_joint_scheme import (InverseKinematicsError, JointViaIKController,
-                                                      LinearJointInterpolator, SampledInverseKinematics)
-from drake_robctl.controllers.workspace import (SingularityDampingWarning, WorkspaceInverseDynamicsController,
-                                                WorkspacePDGravityController, damped_least_squares_inverse,
-                                                orientation_error)
+from drake_robctl.controllers import (InverseDynamicsController, InverseKinematicsError, LinearJointInterpolator,
+                                      ModelBasedController, PDGravityController, SampledInverseKinematics,
+                                      SingularityDampingWarning, WorkspaceInverseDynamicsController,
+                                      WorkspacePDGravityController, damped_least_squares_inverse)
 from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
 from drake_robctl.planners import CartesianTrajectory
 from drake_robctl.plants.puma560 import make_puma560_plant
 from drake_robctl.plants.puma560_data import PUMA560_LINKS
+from drake_robctl.rotations import orientation_error
+from drake_robctl.schemes import simulate_scheme
+from drake_robctl.schemes.joint_via_ik import build_joint_via_ik_controller, build_joint_via_ik_scheme
+from drake_robctl.schemes.workspace import (build_workspace_inverse_dynamics_scheme,
+                                            build_workspace_pd_gravity_scheme, chapter5_pose_trajectory)
 from drake_robctl.simulation import simulate
 
 Q0 = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])
 TOOL = np.eye(4)
 TOOL[:3, 3] = [0.02, -0.01, 0.1]
 TOOL[:3, :3] = RotationMatrix.MakeZRotation(0.3).matrix()
-AXES = np.eye(3)
-
-
-def rot(axis, angle) -> np.ndarray:
-    axis = np.asarray(axis, float)
-    return RotationMatrix(AngleAxis(angle, axis / np.linalg.norm(axis))).matrix()
-
-
-def random_rotation(rng) -> np.ndarray:
-    q = rng.normal(size=4)
-    from pydrake.common.eigen_geometry import Quaternion
-    return RotationMatrix(Quaternion(q / np.linalg.norm(q))).matrix()
-
-
-# ---------------------------------------------------------------------- orientation error
-@pytest.mark.parametrize("representation", ["axis_angle", "quaternion"])
-def test_orientation_error_is_zero_iff_orientations_agree(representation):
-    rng = np.random.default_rng(0)
-    for _ in range(20):
-        R = random_rotation(rng)
-        assert np.abs(orientation_error(R, R, representation)).max() < 1e-12
-        angle = rng.uniform(1e-4, np.pi - 1e-3)
-        R_d = rot(rng.normal(size=3), angle) @ R
-        size = angle if representation == "axis_angle" else 2.0 * math.sin(angle / 2)
-        assert np.linalg.norm(orientation_error(R_d, R, representation)) == pytest.approx(size, rel=1e-9)
-
-
-@pytest.mark.parametrize("representation", ["axis_angle", "quaternion"])
-@pytest.mark.parametrize("axis", range(3))
-@pytest.mark.parametrize("delta", [1e-3, -1e-3, 0.05])
-def test_orientation_error_small_rotation_about_each_axis(representation, axis, delta):
-    R = random_rotation(np.random.default_rng(axis))
-    R_d = rot(AXES[axis], delta) @ R            # base-frame rotation still to be made
-    e = orientation_error(R_d, R, representation)
-    expected = delta * AXES[axis]
-    # axis-angle is exact; the quaternion form is 2 sin(δ/2) ≈ δ (1 - δ²/24)
-    tol = 1e-12 if representation == "axis_angle" else delta**2 / 20 * abs(delta) + 1e-15
-    np.testing.assert_allclose(e, expected, atol=tol)
-
-
-def test_orientation_error_has_no_wraparound_near_pi():
-    eps = 1e-3
-    # yaw angles π - ε and -π + ε are 2ε apart; an Euler-angle difference would say 2π - 2ε
-    e = orientation_error(rot(AXES[2], np.pi - eps), rot(AXES[2], -np.pi + eps))
-    np.testing.assert_allclose(e, [0.0, 0.0, -2 * eps], atol=1e-12)
-    # the size is continuous through a relative rotation of π
-    R = random_rotation(np.random.default_rng(5))
-    k = np.array([0.3, -0.5, 0.8])
-    sizes = [np.linalg.norm(orientation_error(rot(k, a) @ R, R)) for a in (np.pi - eps, np.pi, np.pi + eps)]
-    np.testing.assert_allclose(sizes, [np.pi - eps, np.pi, np.pi - eps], atol=1e-9)
-
-
-def test_orientation_error_rejects_bad_input():
-    with pytest.raises(ValueError, match="R_desired"):
-        orientation_error(np.ones((3, 3)), np.eye(3))
-    with pytest.raises(ValueError, match="representation"):
-        orientation_error(np.eye(3), np.eye(3), "euler")
-
-
 # ---------------------------------------------------------------------- helpers
 def fixed_context(controller, x, X_d, V_d=None, A_d=None):
     ctx = controller.CreateDefaultContext()
@@ -167,6 +110,40 @@ def test_sampled_workspace_law_equals_continuous_law():
         updated = samp.EvalUniquePeriodicDiscreteUpdate(ctx)
         np.testing.assert_allclose(updated.get_vector(0).CopyToVector(), u, rtol=1e-12, atol=1e-12)
         assert samp.period == 2e-3
+
+
+def test_every_model_based_law_holds_its_value_at_the_initial_state_from_the_first_sample():
+    """One base class, one rule: a sampled law (joint space or workspace) outputs its law's value
+    from the simulator's initialization on, before its first periodic sample is processed."""
+    q, v, X_d, V_d, A_d = random_case(3)
+    x = np.concatenate([q, v])
+    x_d = np.concatenate([q + 0.1, v])
+    cases = (
+        (WorkspacePDGravityController, lambda c: fixed_context(c, x, X_d)),
+        (WorkspaceInverseDynamicsController, lambda c: fixed_context(c, x, X_d, V_d, A_d)),
+        (PDGravityController, None),
+        (InverseDynamicsController, None),
+    )
+    for cls, fix in cases:
+        def make(period):
+            c = cls(make_puma560_plant(), 100.0, 20.0, period=period)
+            if fix is not None:
+                return c, fix(c)
+            ctx = c.CreateDefaultContext()
+            c.get_input_port_estimated_state().FixValue(ctx, x)
+            c.get_input_port_desired_state().FixValue(ctx, x_d)
+            if c.HasInputPort("desired_acceleration"):
+                c.get_input_port_desired_acceleration().FixValue(ctx, np.ones(6))
+            return c, ctx
+        continuous, cctx = make(None)
+        sampled, sctx = make(1e-3)
+        assert isinstance(sampled, ModelBasedController)
+        u = continuous.get_output_port_actuation().Eval(cctx)
+        assert np.linalg.norm(u) > 1.0
+        np.testing.assert_array_equal(sampled.get_output_port_actuation().Eval(sctx), np.zeros(6))
+        Simulator(sampled, sctx).Initialize()             # t = 0, no periodic sample yet
+        assert sctx.get_time() == 0.0
+        np.testing.assert_allclose(sampled.get_output_port_actuation().Eval(sctx), u, rtol=1e-12)
 
 
 # ---------------------------------------------------------------------- regulation
@@ -296,19 +273,72 @@ def test_sampled_ik_reports_an_unreachable_pose():
     with pytest.raises(ValueError, match="period"):
         SampledInverseKinematics(0.0, Q0)
     with pytest.raises(ValueError, match="joint_controller"):
-        JointViaIKController(object(), ik_period=0.01, q_initial=Q0)
+        build_joint_via_ik_controller(object(), ik_period=0.01, q_initial=Q0)
+    with pytest.raises(ValueError, match="joint_controller"):            # a workspace law is not one
+        build_joint_via_ik_controller(WorkspacePDGravityController(make_puma560_plant(), 1.0, 1.0),
+                                      ik_period=0.01, q_initial=Q0)
 
 
-def test_joint_via_ik_diagram_wires_inverse_dynamics_acceleration():
-    model = make_puma560_plant()
-    scheme = JointViaIKController(InverseDynamicsController(model, 100.0, 20.0), ik_period=0.02,
-                                  q_initial=Q0)
-    assert scheme.ik_period == 0.02
-    assert {scheme.get_input_port(i).get_name() for i in range(scheme.num_input_ports())} == \
+# ---------------------------------------------------------------------- block schemes (wiring)
+def wires(diagram) -> set[tuple[str, str, str, str]]:
+    """The diagram's connections as (source block, output port, destination block, input port)."""
+    return {(src.get_name(), src.get_output_port(out).get_name(), dst.get_name(),
+             dst.get_input_port(inp).get_name())
+            for (dst, inp), (src, out) in diagram.connection_map().items()}
+
+
+def test_joint_via_ik_controller_feeds_the_interpolated_ik_to_the_joint_law():
+    inside = build_joint_via_ik_controller(InverseDynamicsController(make_puma560_plant(), 100.0, 20.0),
+                                           ik_period=0.02, q_initial=Q0)
+    d = inside.diagram
+    assert {d.get_input_port(i).get_name() for i in range(d.num_input_ports())} == \
         {"estimated_state", "desired_pose"}
-    scheme2 = JointViaIKController(PDGravityController(make_puma560_plant(), 100.0, 20.0),
-                                   ik_period=0.01, q_initial=Q0)
-    assert scheme2.num_input_ports() == 2
+    assert {d.get_output_port(i).get_name() for i in range(d.num_output_ports())} == \
+        {"actuation", "joint_reference", "ik_samples"}
+    assert wires(d) == {
+        ("sampled_ik", "ik_samples", "linear_interpolation", "ik_samples"),
+        ("linear_interpolation", "desired_state", "joint_controller", "desired_state"),
+        ("linear_interpolation", "desired_acceleration", "joint_controller", "desired_acceleration"),
+    }
+    assert inside.blocks["inverse_kinematics"].period == 0.02
+    pd = build_joint_via_ik_controller(PDGravityController(make_puma560_plant(), 100.0, 20.0),
+                                       ik_period=0.01, q_initial=Q0)
+    assert ("linear_interpolation", "desired_acceleration", "joint_controller",
+            "desired_acceleration") not in wires(pd.diagram)                      # PD has no such input
+
+
+def test_chapter5_schemes_close_the_loop_through_the_puma():
+    traj = chapter5_pose_trajectory(move_time=0.5)
+    loop = {("puma560", "state", "workspace_pd_gravity", "estimated_state"),
+            ("workspace_pd_gravity", "actuation", "puma560", "actuation"),
+            ("pose_trajectory", "desired_pose", "workspace_pd_gravity", "desired_pose"),
+            ("puma560", "state", "state_log", "data"),
+            ("workspace_pd_gravity", "actuation", "actuation_log", "data")}
+    pd = build_workspace_pd_gravity_scheme(traj)
+    assert wires(pd.diagram) == loop
+    idc = build_workspace_inverse_dynamics_scheme(traj)
+    w = {tuple(x.replace("workspace_pd_gravity", "workspace_inverse_dynamics") for x in c) for c in loop}
+    w |= {("pose_trajectory", f"desired_spatial_{k}", "workspace_inverse_dynamics", f"desired_spatial_{k}")
+          for k in ("velocity", "acceleration")}
+    w |= {("workspace_inverse_dynamics", s, f"{s}_log", "data") for s in ("min_singular_value", "singularity_damping")}
+    assert wires(idc.diagram) == w
+    via = build_joint_via_ik_scheme(traj)
+    assert ("joint_via_ik", "actuation", "puma560", "actuation") in wires(via.diagram)
+    assert ("pose_trajectory", "desired_pose", "joint_via_ik", "desired_pose") in wires(via.diagram)
+    assert set(via.scopes) == {"state", "actuation", "joint_reference", "ik_samples"}
+    assert {"inverse_kinematics", "interpolation", "joint_controller"} <= set(via.blocks)
+
+
+def test_workspace_inverse_dynamics_scheme_tracks_the_move_on_the_exact_model():
+    """Exact model, J invertible along the move: the tool follows the pose trajectory (< 1 mm)."""
+    traj = chapter5_pose_trajectory(move_time=0.4)
+    scheme = build_workspace_inverse_dynamics_scheme(traj, period=None)
+    logs = simulate_scheme(scheme, 0.5)
+    T_des = traj.sample(logs.time("state"))[0]
+    T = kin.fkine_many(logs.state[:, :6], scheme.blocks["controller"].tool.GetAsMatrix4())
+    assert np.linalg.norm(T_des[-1, :3, 3] - T_des[0, :3, 3]) > 0.05          # it moved
+    assert np.abs(T_des[:, :3, 3] - T[:, :3, 3]).max() < 1e-3
+    assert np.all(logs.singularity_damping == 0.0)
 
 
 # ---------------------------------------------------------------------- experiments

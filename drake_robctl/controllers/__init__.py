@@ -1,6 +1,10 @@
 """Controllers as Drake ``LeafSystem``\\ s.
 
-Joint space (document 001, ch. 2-4), each holding a model ``MultibodyPlant`` as its belief:
+Every controller whose belief is a model ``MultibodyPlant`` derives from
+:class:`ModelBasedController` (its model context in a per-context cache entry, continuous
+or sampled realisation, one rule for the first sample).
+
+Joint space (document 001, ch. 2-4):
 
 * :class:`PDGravityController`: PD + (partial) gravity compensation.
 * :class:`InverseDynamicsController`: computed torque.
@@ -12,9 +16,10 @@ Joint space (document 001, ch. 2-4), each holding a model ``MultibodyPlant`` as 
 Workspace (document 001, ch. 5):
 
 * :class:`WorkspacePDGravityController`, :class:`WorkspaceInverseDynamicsController` (pose
-  error with :func:`orientation_error`), and the report's own scheme
-  :class:`JointViaIKController` (workspace trajectory → IK at a lower rate → interpolation →
-  joint-space control).
+  error with :func:`drake_robctl.rotations.orientation_error`);
+* :class:`SampledInverseKinematics` and :class:`LinearJointInterpolator`, the blocks of the
+  report's own scheme (workspace trajectory → IK at a lower rate → interpolation →
+  joint-space control, assembled by :mod:`drake_robctl.schemes.joint_via_ik`).
 
 Stewart platform (document 002):
 
@@ -30,14 +35,13 @@ Disturbance observers (document 003):
 from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
 from drake_robctl.controllers._model import ModelBasedController, validate_model_plant
 from drake_robctl.controllers.inverse_dynamics import InverseDynamicsController
-from drake_robctl.controllers.ik_joint_scheme import (
+from drake_robctl.controllers.mrac import MRACLegController
+from drake_robctl.controllers.pd_gravity import PDGravityController
+from drake_robctl.controllers.sampled_ik import (
     InverseKinematicsError,
-    JointViaIKController,
     LinearJointInterpolator,
     SampledInverseKinematics,
 )
-from drake_robctl.controllers.mrac import MRACLegController
-from drake_robctl.controllers.pd_gravity import PDGravityController
 from drake_robctl.controllers.sliding_mode_blocks import QuadraticForm, RobustCompensation
 from drake_robctl.controllers.stewart_pd import LegPDController
 from drake_robctl.controllers.sliding_mode import (
@@ -47,12 +51,10 @@ from drake_robctl.controllers.sliding_mode import (
     uncertainty_eta,
 )
 from drake_robctl.controllers.workspace import (
-    ORIENTATION_REPRESENTATIONS,
     SingularityDampingWarning,
     WorkspaceInverseDynamicsController,
     WorkspacePDGravityController,
     damped_least_squares_inverse,
-    orientation_error,
 )
 
 __all__ = [
@@ -67,15 +69,12 @@ __all__ = [
     "RobustCompensation",
     "QuadraticForm",
     "DecentralizedDOBController",
-    "orientation_error",
-    "ORIENTATION_REPRESENTATIONS",
     "SingularityDampingWarning",
     "WorkspacePDGravityController",
     "WorkspaceInverseDynamicsController",
     "damped_least_squares_inverse",
     "SampledInverseKinematics",
     "LinearJointInterpolator",
-    "JointViaIKController",
     "InverseKinematicsError",
     "LegPDController",
     "MRACLegController",

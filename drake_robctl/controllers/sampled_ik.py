@@ -1,4 +1,4 @@
-r"""The report's own workspace scheme (document 001, ch. 5.1): IK at a low rate, then joint control.
+r"""The sampled blocks of the report's own workspace scheme (document 001, ch. 5.1).
 
 "Often it is convenient to express the trajectories in the workspace [...] we have to work
 with the inverse kinematics of our model to translate the motion specification in the joint
@@ -6,7 +6,8 @@ space.  Usually the computation frequency of the trajectory is lower than the on
 control system, we have to interpolate it.  Note that this interpolation implies a delay
 [...] for this reason we will use linear interpolating function."
 
-The scheme, as three blocks drawn left to right:
+The scheme, as three blocks drawn left to right (assembled by
+:func:`drake_robctl.schemes.joint_via_ik.build_joint_via_ik_controller`):
 
 .. math::
 
@@ -37,9 +38,8 @@ The scheme, as three blocks drawn left to right:
   :class:`~drake_robctl.controllers.InverseDynamicsController`), fed with
   :math:`[q_r; \dot q_r]` and :math:`\ddot q_r = 0`.
 
-:class:`JointViaIKController` is the small Diagram of the three.  From the point of view of
-the workspace variables the scheme is open loop: any kinematic model error becomes a pose
-error (the report's remark).
+From the point of view of the workspace variables the scheme is open loop: any kinematic
+model error becomes a pose error (the report's remark).
 """
 
 from __future__ import annotations
@@ -47,17 +47,15 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
-from drake_robctl.controllers._model import ModelBasedController
 from drake_robctl.kinematics import puma560 as kin
-from drake_robctl.validation import as_vector, check_finite, check_positive
+from drake_robctl.validation import as_transform_matrix, as_vector, check_positive
 
 __all__ = [
     "InverseKinematicsError",
     "SampledInverseKinematics",
     "LinearJointInterpolator",
-    "JointViaIKController",
 ]
 
 _N = 6
@@ -81,22 +79,6 @@ class InverseKinematicsError(RuntimeError):
         self.time = float(time)
         self.position = np.asarray(position, dtype=float).copy()
         self.reason = reason
-
-
-def _as_transform_matrix(name: str, T) -> np.ndarray:
-    if T is None:
-        return np.eye(4)
-    if isinstance(T, RigidTransform):
-        return T.GetAsMatrix4()
-    arr = np.asarray(T, dtype=float)
-    if arr.shape != (4, 4):
-        raise ValueError(f"{name} must be a RigidTransform or a 4x4 homogeneous transform, got shape {arr.shape}")
-    check_finite(name, arr)
-    R = arr[:3, :3]
-    if (np.abs(arr[3] - [0.0, 0.0, 0.0, 1.0]).max() > 1e-12 or np.abs(R.T @ R - np.eye(3)).max() > 1e-9
-            or np.linalg.det(R) <= 0.0):
-        raise ValueError(f"{name} must be a homogeneous transform with a proper rotation")
-    return arr.copy()
 
 
 class SampledInverseKinematics(LeafSystem):
@@ -154,7 +136,7 @@ class SampledInverseKinematics(LeafSystem):
         self._period = check_positive("period", period)
         self._q_initial = as_vector("q_initial", q_initial, _N).copy()
         self._branch = kin.classify_configuration(self._q_initial)[:2]
-        self._tool = _as_transform_matrix("tool", tool)
+        self._tool = as_transform_matrix("tool", tool, allow_none=True)
         self._tool_inv = np.linalg.inv(self._tool)
         self._max_step = check_positive("max_joint_step", max_joint_step)
         self._pose_port = self.DeclareAbstractInputPort("desired_pose", AbstractValue.Make(RigidTransform()))
@@ -305,127 +287,3 @@ class LinearJointInterpolator(LeafSystem):
         out = output.get_mutable_value()
         out[:n] = q_prev + s * delta
         out[n:] = delta / self._period
-
-
-class JointViaIKController(Diagram):
-    r"""Workspace trajectory → IK at a low rate → linear interpolation → joint-space control.
-
-    .. pydrake_system::
-
-        name: JointViaIKController
-        input_ports:
-        - estimated_state
-        - desired_pose
-        output_ports:
-        - actuation
-        - joint_reference
-        - ik_samples
-
-    A Diagram of :class:`SampledInverseKinematics` (period :math:`T_{ik}`),
-    :class:`LinearJointInterpolator` and ``joint_controller`` (see the module docstring):
-    the joint controller's ``desired_state`` is the interpolated :math:`[q_r; \dot q_r]`
-    (exported as ``joint_reference``) and, if it has one, its ``desired_acceleration`` is
-    :math:`\ddot q_r = 0`.  The joint reference lags the IK of the trajectory by one IK
-    period :math:`T_{ik}`.
-
-    Parameters
-    ----------
-    joint_controller : ModelBasedController
-        A joint-space controller of this package for the 6-joint Puma
-        (:class:`~drake_robctl.controllers.PDGravityController`,
-        :class:`~drake_robctl.controllers.InverseDynamicsController`, ...); the diagram
-        takes ownership of it.
-    ik_period : float
-        :math:`T_{ik} > 0` (s); the report suggests a lower rate than the control loop
-        (e.g. 0.01-0.02 s for 100-50 Hz).
-    q_initial : (6,) array_like
-        Initial configuration (rad): initial IK state and branch.
-    tool : RigidTransform or (4, 4) array_like, optional
-        Tool pose in the flange frame (``desired_pose`` is the tool's pose).
-    max_joint_step : float
-        See :class:`SampledInverseKinematics`.
-
-    Raises
-    ------
-    ValueError
-        If ``joint_controller`` is not a 6-joint :class:`ModelBasedController`, or on bad
-        ``ik_period``, ``q_initial``, ``tool``, ``max_joint_step``.
-    """
-
-    def __init__(self, joint_controller, *, ik_period: float, q_initial, tool=None,
-                 max_joint_step: float = np.pi / 4):
-        Diagram.__init__(self)
-        if not isinstance(joint_controller, ModelBasedController):
-            raise ValueError("joint_controller must be a joint-space ModelBasedController "
-                             f"(PDGravityController, InverseDynamicsController, ...), got "
-                             f"{type(joint_controller).__name__}")
-        if joint_controller.num_dofs != _N:
-            raise ValueError(f"joint_controller must control 6 joints, got {joint_controller.num_dofs}")
-        builder = DiagramBuilder()
-        ik = builder.AddNamedSystem("sampled_ik", SampledInverseKinematics(
-            ik_period, q_initial, tool=tool, max_joint_step=max_joint_step))
-        interpolator = builder.AddNamedSystem("linear_interpolation",
-                                              LinearJointInterpolator(ik_period, _N))
-        if not joint_controller.get_name():
-            joint_controller.set_name("joint_controller")
-        controller = builder.AddSystem(joint_controller)
-        builder.Connect(ik.get_output_port_ik_samples(), interpolator.get_input_port_ik_samples())
-        builder.Connect(interpolator.get_output_port_desired_state(),
-                        controller.get_input_port_desired_state())
-        try:
-            accel_port = controller.get_input_port_desired_acceleration()
-        except RuntimeError:
-            accel_port = None
-        if accel_port is not None:
-            builder.Connect(interpolator.get_output_port_desired_acceleration(), accel_port)
-        builder.ExportInput(controller.get_input_port_estimated_state(), "estimated_state")
-        builder.ExportInput(ik.get_input_port_desired_pose(), "desired_pose")
-        builder.ExportOutput(controller.get_output_port_actuation(), "actuation")
-        builder.ExportOutput(interpolator.get_output_port_desired_state(), "joint_reference")
-        builder.ExportOutput(ik.get_output_port_ik_samples(), "ik_samples")
-        builder.BuildInto(self)
-        self._ik, self._interpolator, self._controller = ik, interpolator, controller
-
-    @property
-    def inverse_kinematics(self) -> SampledInverseKinematics:
-        """The sampled IK subsystem."""
-        return self._ik
-
-    @property
-    def interpolator(self) -> LinearJointInterpolator:
-        """The linear interpolation subsystem."""
-        return self._interpolator
-
-    @property
-    def joint_controller(self) -> ModelBasedController:
-        """The joint-space controller subsystem."""
-        return self._controller
-
-    @property
-    def ik_period(self) -> float:
-        """IK sample period (s)."""
-        return self._ik.period
-
-    def get_input_port_estimated_state(self):
-        """Input ``estimated_state`` :math:`[q; \\dot q]` (12)."""
-        return self.GetInputPort("estimated_state")
-
-    def get_input_port_desired_pose(self):
-        """Input ``desired_pose``: abstract :class:`RigidTransform` of the tool."""
-        return self.GetInputPort("desired_pose")
-
-    def get_output_port_actuation(self):
-        """Output ``actuation`` (6)."""
-        return self.GetOutputPort("actuation")
-
-    def get_output_port_joint_reference(self):
-        """Output ``joint_reference``: the interpolated :math:`[q_r; \\dot q_r]` (12)."""
-        return self.GetOutputPort("joint_reference")
-
-    def get_output_port_ik_samples(self):
-        """Output ``ik_samples`` :math:`[t_k;\\ q_{k-1};\\ q_k]` (13)."""
-        return self.GetOutputPort("ik_samples")
-
-    def set_initial_configuration(self, context, q) -> None:
-        """Set the IK state :math:`[0; q; q]` in the root ``context`` holding this diagram."""
-        self._ik.set_initial_configuration(self._ik.GetMyMutableContextFromRoot(context), q)

@@ -4,9 +4,9 @@ The lamp sits at the wrist centre (the flange origin, :math:`d_6 = 0`) and light
 pyramid of 30° full aperture along :math:`z_6` (:mod:`drake_robctl.planners.uv_scan`).  Two
 experiments plan a raster scan at a fixed distance with the lamp normal to the surface and
 its footprint inside it, convert it to joint space on one analytic-IK branch, and execute it
-in closed loop on the simulated Puma 560 with a joint-space controller of
-:mod:`drake_robctl.controllers` tracking the joint trajectory (inverse dynamics by default,
-sampled at ``control_period``):
+in closed loop on the simulated Puma 560 with a joint-space controller tracking the joint
+trajectory (inverse dynamics by default, sampled at ``control_period``;
+:func:`~drake_robctl.schemes.uv_scan.build_uv_scan_scheme`):
 
 ``ch6-uv-scan-plane``
     a rectangular table top seen from above.
@@ -31,27 +31,31 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
 
-from ..controllers.inverse_dynamics import InverseDynamicsController
-from ..controllers.pd_gravity import PDGravityController
 from ..kinematics import puma560 as kin
-from ..planners.sources import JointTrajectorySource
-from ..planners.uv_scan import (CylindricalPatch, PlanarPatch, coverage, lamp_surface_errors,
-                                plan_cylinder_scan, plan_plane_scan, scan_joint_trajectory)
-from ..plants.puma560 import make_puma560_plant, make_uncertain_puma560_plant
-from ..simulation import SimulationSettings, simulate
+from ..planners.uv_scan import (Coverage, CylindricalPatch, PlanarPatch, SurfaceGrid, UVScanPlan,
+                                coverage, lamp_surface_errors, plan_cylinder_scan, plan_plane_scan,
+                                scan_joint_trajectory)
+from ..planners.trajectory import JointTrajectory
+from ..plants.puma560 import UNCERTAIN_PUMA
+from ..schemes import Scheme, simulate_scheme
+from ..schemes import joint_via_ik as ik_scheme
+from ..schemes import uv_scan as uv
+from ..simulation import SimulationSettings
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Experiment, Parameter, get_experiment, register, register_claim
-from .schemes import BlockScheme, register_scheme
+from .registry import Claim, ClaimResult, Parameter, register_claim
+from .skeleton import define_experiment
 
-__all__ = ["surface_from_params", "plan_from_params", "build_uv_scan_diagram", "run_uv_scan",
-           "scene_callbacks", "build_uv_scan_scheme", "TILES"]
+__all__ = ["KINDS", "TILES", "UVScanRun", "surface_from_params", "plan_from_params", "study",
+           "measure", "scene_callbacks", "tile_lit_times"]
 
+#: The two surfaces, in the order of the experiments.
+KINDS: tuple[str, ...] = ("plane", "cylinder")
 #: Tiles per side of the animated coverage map.
 TILES = 20
 
@@ -65,7 +69,7 @@ def surface_from_params(kind: str, params: dict):
         return CylindricalPatch(params["cylinder_axis_point"], params["cylinder_axis"],
                                 params["cylinder_reference"], params["cylinder_radius"],
                                 params["angle_start"], params["angle_end"], params["cylinder_height"])
-    raise ValueError(f"kind must be 'plane' or 'cylinder', got {kind!r}")
+    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
 
 
 def plan_from_params(kind: str, params: dict):
@@ -78,108 +82,130 @@ def plan_from_params(kind: str, params: dict):
     return surface, plan, scan_joint_trajectory(plan, config=params["config"])
 
 
-def _make_controller(params: dict):
-    model = make_puma560_plant() if params["model"] == "nominal" else make_uncertain_puma560_plant()
-    period = params["control_period"]
-    if params["controller"] == "inverse_dynamics":
-        w, z = params["omega"], params["zeta"]
-        return InverseDynamicsController(model, w * w, 2.0 * z * w, period=period)
-    return PDGravityController(model, np.asarray(params["joint_kp"], float),
-                               np.asarray(params["joint_kd"], float), period=period)
+@dataclass
+class UVScanRun:
+    """What a chapter-6 study computed.
 
-
-def build_uv_scan_diagram(joint_trajectory, params: dict, *, logger: bool = True):
-    """Joint trajectory source → joint controller → Puma 560, with a state logger.
-
-    Returns
-    -------
-    diagram, plant, controller, state_logger
-        ``state_logger`` (at ``coverage_rate``) is ``None`` when ``logger`` is False.
+    Attributes
+    ----------
+    kind : str
+        ``"plane"`` or ``"cylinder"``.
+    surface : PlanarPatch or CylindricalPatch
+    plan : UVScanPlan
+        The planned lamp trajectory.
+    joint_trajectory : JointTrajectory
+        The plan in joint space (one IK branch).
+    scheme : Scheme
+        The simulated closed loop.
+    wall_time : float
+        Wall time of the simulation (s).
+    t : (N,) ndarray
+        Executed samples (the state scope at ``coverage_rate``, plus the final state).
+    q, qd, q_desired : (N, 6) ndarray
+    grid : SurfaceGrid
+        Coverage grid of cell centres.
+    planned, executed : Coverage
+    planned_poses : (M, 4, 4) ndarray
+        Lamp poses of the planned samples (at ``coverage_rate``, plus every segment end).
+    executed_poses : (N, 4, 4) ndarray
+        Lamp (flange) poses of the executed samples.
+    distance_error, normal_error : (N,) ndarray
+        Lamp distance from the surface minus the planned distance (m), angle between the lamp
+        axis and the inward normal (rad).
     """
-    builder = DiagramBuilder()
-    plant = builder.AddNamedSystem("puma560", make_puma560_plant())
-    source = builder.AddNamedSystem("scan_joint_trajectory", JointTrajectorySource(joint_trajectory))
-    controller = builder.AddNamedSystem(params["controller"], _make_controller(params))
-    builder.Connect(source.get_output_port_desired_state(), controller.get_input_port_desired_state())
-    if params["controller"] == "inverse_dynamics":
-        builder.Connect(source.get_output_port_desired_acceleration(),
-                        controller.get_input_port_desired_acceleration())
-    builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
-    builder.Connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
-    if logger:
-        logger = LogVectorOutput(plant.get_state_output_port(), builder, 1.0 / params["coverage_rate"])
-        logger.set_name("log_state")
-    else:
-        logger = None
-    diagram = builder.Build()
-    diagram.set_name("uv_scan_closed_loop")
-    return diagram, plant, controller, logger
+
+    kind: str
+    surface: object
+    plan: UVScanPlan
+    joint_trajectory: JointTrajectory
+    scheme: Scheme
+    wall_time: float
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_desired: np.ndarray
+    grid: SurfaceGrid
+    planned: Coverage
+    executed: Coverage
+    planned_poses: np.ndarray
+    executed_poses: np.ndarray
+    distance_error: np.ndarray
+    normal_error: np.ndarray
 
 
-def run_uv_scan(kind: str, params: dict) -> dict:
-    """Plan, execute and evaluate one scan; returns arrays and metrics."""
+def study(kind: str, params: dict) -> UVScanRun:
+    """Plan the scan, execute it in closed loop (:func:`~drake_robctl.schemes.uv_scan.build_uv_scan_scheme`)
+    and compute the planned and executed coverage."""
     surface, plan, jtraj = plan_from_params(kind, params)
-    diagram, plant, _, logger = build_uv_scan_diagram(jtraj, params)
-    context = diagram.CreateDefaultContext()
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), jtraj.q[0])
-    plant.SetVelocities(plant.GetMyMutableContextFromRoot(context), jtraj.qd[0])
+    law = params["controller"]
+    if law == "inverse_dynamics":
+        w, z = params["omega"], params["zeta"]
+        kp, kd = w * w, 2.0 * z * w
+    else:
+        kp, kd = params["joint_kp"], params["joint_kd"]
+    scheme = uv.build_uv_scan_scheme(
+        jtraj, joint_law=law, kp=kp, kd=kd, period=params["control_period"],
+        model_perturbation=UNCERTAIN_PUMA if params["model"] == "uncertain" else None,
+        log_period=1.0 / params["coverage_rate"])
     wall = time.perf_counter()
-    simulator = simulate(diagram, plan.scan_duration, context=context,
-                         settings=SimulationSettings(max_step=min(1e-2, params["control_period"])))
+    logs = simulate_scheme(scheme, plan.scan_duration,
+                           settings=SimulationSettings(max_step=min(1e-2, params["control_period"])))
     wall = time.perf_counter() - wall
-    root = simulator.get_context()
-    log = logger.FindLog(root)
-    t, x = log.sample_times(), log.data().T
+    root, plant = logs.context, scheme.plant
+    t, x = logs.time("state"), logs["state"]
     if t[-1] < root.get_time() - 1e-9:
         t = np.append(t, root.get_time())
         x = np.vstack([x, plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(root))])
     q = x[:, :6]
     grid = surface.grid(params["grid_u"], params["grid_v"])
     planned_poses, planned_t = plan.coverage_samples(params["coverage_rate"])
-    planned = coverage(planned_poses, planned_t, grid, plan.half_angle)
     executed_poses = kin.fkine_many(q)
-    executed = coverage(executed_poses, t, grid, plan.half_angle)
     dist_err, normal_err = lamp_surface_errors(surface, executed_poses, plan.distance)
-    q_des, _, _ = jtraj.sample(t)
-    step = np.linalg.norm(np.diff(planned_poses[:, :3, 3], axis=0), axis=1)
+    return UVScanRun(kind, surface, plan, jtraj, scheme, wall, t, q, x[:, 6:], jtraj.sample(t)[0],
+                     grid, coverage(planned_poses, planned_t, grid, plan.half_angle),
+                     coverage(executed_poses, t, grid, plan.half_angle), planned_poses,
+                     executed_poses, dist_err, normal_err)
+
+
+def measure(run: UVScanRun, params: dict) -> dict:
+    """Coverage (planned, executed), lamp errors, the plan's figures and the tracking error."""
+    plan, jtraj = run.plan, run.joint_trajectory
+    step = np.linalg.norm(np.diff(run.planned_poses[:, :3, 3], axis=0), axis=1)
     manip = np.array([kin.manipulability(qk) for qk in jtraj.q])
     fp = plan.footprint
-    width = fp if kind == "plane" else 2.0 * fp.axial_half_extent_centre
+    width = fp if run.kind == "plane" else 2.0 * fp.axial_half_extent_centre
     metrics = {
-        "coverage_planned": planned.fraction,
-        "coverage_executed": executed.fraction,
-        "distance_error_max": float(np.abs(dist_err).max()),
-        "normal_error_max": float(normal_err.max()),
+        "coverage_planned": run.planned.fraction,
+        "coverage_executed": run.executed.fraction,
+        "distance_error_max": float(np.abs(run.distance_error).max()),
+        "normal_error_max": float(run.normal_error.max()),
         "scan_duration": plan.scan_duration,
         "passes": plan.num_passes,
         "pass_spacing": plan.pass_spacing,
         "max_pass_spacing": plan.max_pass_spacing,
         "footprint_width": float(width),
-        "grid_points": grid.num_points,
-        "uncovered_points_executed": int(np.count_nonzero(~executed.covered)),
-        "max_joint_tracking_error": float(np.abs(q - q_des).max()),
+        "grid_points": run.grid.num_points,
+        "uncovered_points_executed": int(np.count_nonzero(~run.executed.covered)),
+        "max_joint_tracking_error": float(np.abs(run.q - run.q_desired).max()),
         "min_manipulability": float(manip.min()),
         "max_joint_speed": float(np.abs(jtraj.qd).max()),
         "coverage_sample_spacing_max": float(step.max()),
-        "simulation_wall_time_s": wall,
+        "simulation_wall_time_s": run.wall_time,
     }
-    if kind == "cylinder":
+    if run.kind == "cylinder":
         metrics["footprint_angular_half_extent"] = fp.angular_half_extent
         metrics["footprint_axial_half_extent_edge"] = fp.axial_half_extent_edge
-    return {"surface": surface, "plan": plan, "joint_trajectory": jtraj, "grid": grid,
-            "planned": planned, "executed": executed, "t": t, "q": q, "qd": x[:, 6:],
-            "q_desired": q_des, "distance_error": dist_err, "normal_error": normal_err,
-            "executed_poses": executed_poses, "metrics": metrics}
+    return metrics
 
 
 # ------------------------------------------------------------------ figures
-def _coverage_maps(ctx, res: dict, kind: str) -> None:
+def _coverage_maps(ctx, run: UVScanRun, kind: str) -> None:
     import matplotlib.pyplot as plt
 
-    grid = res["grid"]
+    grid = run.grid
     extent = [grid.u[0], grid.u[-1], grid.v[0], grid.v[-1]]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
-    for ax, (name, cov) in zip(axes, (("planned", res["planned"]), ("executed", res["executed"]))):
+    for ax, (name, cov) in zip(axes, (("planned", run.planned), ("executed", run.executed))):
         first = np.where(np.isinf(cov.first_lit), np.nan, cov.first_lit).reshape(grid.shape)
         im = ax.imshow(first, origin="lower", extent=extent, aspect="equal", cmap="viridis")
         dark = ~cov.covered.reshape(grid.shape)
@@ -195,7 +221,7 @@ def _coverage_maps(ctx, res: dict, kind: str) -> None:
     ctx.save_figure(fig, "coverage_map", f"Coverage map of the {kind}: time each grid point is first lit "
                     "(planned and executed motion; red: never lit)")
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    im = ax.imshow(res["executed"].count.reshape(grid.shape), origin="lower", extent=extent,
+    im = ax.imshow(run.executed.count.reshape(grid.shape), origin="lower", extent=extent,
                    aspect="equal", cmap="magma")
     fig.colorbar(im, ax=ax, label="samples lit", shrink=0.8)
     ax.set_xlabel(grid.labels[0])
@@ -205,15 +231,17 @@ def _coverage_maps(ctx, res: dict, kind: str) -> None:
     ctx.save_figure(fig, "lit_count", "Number of executed samples lighting each grid point (exposure)")
 
 
-def _plot(ctx, res: dict, kind: str) -> None:
+def figures(run: UVScanRun, params: dict, ctx) -> None:
+    """Coverage maps, exposure, lamp errors, joints and the planned path."""
     import matplotlib.pyplot as plt
 
-    _coverage_maps(ctx, res, kind)
-    t = res["t"]
+    kind = run.kind
+    _coverage_maps(ctx, run, kind)
+    t = run.t
     fig, axes = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    axes[0].plot(t, res["distance_error"] * 1e3)
+    axes[0].plot(t, run.distance_error * 1e3)
     axes[0].set_ylabel("distance error (mm)")
-    axes[1].plot(t, np.degrees(res["normal_error"]))
+    axes[1].plot(t, np.degrees(run.normal_error))
     axes[1].set_ylabel("normal error (deg)")
     axes[1].set_xlabel("time (s)")
     for ax in axes:
@@ -221,13 +249,13 @@ def _plot(ctx, res: dict, kind: str) -> None:
     axes[0].set_title("executed lamp: distance and orientation with respect to the surface")
     fig.tight_layout()
     ctx.save_figure(fig, "lamp_errors", "Executed lamp distance error along the normal and angle from the normal")
-    ctx.save_figure(joint_figure(t, [res["q_desired"], res["q"]], title="joint evolution (scan)",
+    ctx.save_figure(joint_figure(t, [run.q_desired, run.q], title="joint evolution (scan)",
                                  legend=["planned", "executed"]), "joints", "Joint evolution: planned (solid), executed (dashed)")
     fig = plt.figure(figsize=(6, 5))
     ax = fig.add_subplot(projection="3d")
-    pts = res["grid"].points[::7]
+    pts = run.grid.points[::7]
     ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=1, c="0.6")
-    lamp = res["plan"].trajectory.position
+    lamp = run.plan.trajectory.position
     ax.plot(lamp[:, 0], lamp[:, 1], lamp[:, 2], "m-", lw=1.5, label="lamp path")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -267,10 +295,10 @@ def _tiles(surface, kind: str):
     return poses, [(chord * 0.95, surface.height / TILES * 0.95, 0.002)] * len(poses)
 
 
-def _tile_lit_times(res: dict) -> np.ndarray:
+def tile_lit_times(run: UVScanRun) -> np.ndarray:
     """Time at which every grid point of each tile has been lit (inf if never), executed motion."""
-    grid = res["grid"]
-    first = res["executed"].first_lit.reshape(grid.shape)
+    grid = run.grid
+    first = run.executed.first_lit.reshape(grid.shape)
     nv, nu = grid.shape
     iv = np.minimum((np.arange(nv) * TILES) // nv, TILES - 1)
     iu = np.minimum((np.arange(nu) * TILES) // nu, TILES - 1)
@@ -290,7 +318,7 @@ def _surface_mesh(surface, n: int = 48):
     return np.asfortranarray(vertices), np.asfortranarray(np.array(faces, dtype=np.int32).T)
 
 
-def scene_callbacks(res: dict, kind: str):
+def scene_callbacks(run: UVScanRun):
     """``(setup, on_frame)`` for :func:`~drake_robctl.experiments.common.save_puma_animation`.
 
     ``setup`` adds the surface, ``TILES × TILES`` coloured tiles over it and the lamp pyramid;
@@ -301,10 +329,10 @@ def scene_callbacks(res: dict, kind: str):
     """
     from pydrake.geometry import Box, Rgba
 
-    surface, plan = res["surface"], res["plan"]
-    t, q = res["t"], res["q"]
+    kind, surface, plan = run.kind, run.surface, run.plan
+    t, q = run.t, run.q
     tile_poses, tile_sizes = _tiles(surface, kind)
-    tile_times = _tile_lit_times(res)
+    tile_times = tile_lit_times(run)
     lamp_length = plan.distance * (1.0 if kind == "plane" else 1.15)
 
     def setup(meshcat):
@@ -337,69 +365,65 @@ def scene_callbacks(res: dict, kind: str):
     return setup, on_frame
 
 
-def _animate(ctx, res: dict, kind: str) -> None:
+def record(run: UVScanRun, params: dict, ctx) -> None:
+    """The logged signals (``signals.npz``) and the Meshcat animation of the scan."""
+    ctx.save_signals("signals", t=run.t, q=run.q, qd=run.qd, q_desired=run.q_desired,
+                     distance_error=run.distance_error, normal_error=run.normal_error,
+                     grid_points=run.grid.points, planned_first_lit=run.planned.first_lit,
+                     executed_first_lit=run.executed.first_lit, executed_lit_count=run.executed.count,
+                     planned_lamp_poses=run.plan.trajectory.T)
     if not ctx.animate:
         return
-    setup, on_frame = scene_callbacks(res, kind)
-    save_puma_animation(ctx, res["t"], res["q"], setup=setup, on_frame=on_frame)
+    setup, on_frame = scene_callbacks(run)
+    save_puma_animation(ctx, run.t, run.q, setup=setup, on_frame=on_frame)
 
 
-# ------------------------------------------------------------------ registration
-def _experiment_run(kind: str):
-    def run(params, ctx):
-        res = run_uv_scan(kind, params)
-        ctx.save_signals("signals", t=res["t"], q=res["q"], qd=res["qd"], q_desired=res["q_desired"],
-                         distance_error=res["distance_error"], normal_error=res["normal_error"],
-                         grid_points=res["grid"].points, planned_first_lit=res["planned"].first_lit,
-                         executed_first_lit=res["executed"].first_lit,
-                         executed_lit_count=res["executed"].count,
-                         planned_lamp_poses=res["plan"].trajectory.T)
-        if ctx.plots:
-            _plot(ctx, res, kind)
-        _animate(ctx, res, kind)
-        return res["metrics"]
-    return run
+# ------------------------------------------------------------------ parameters and registration
+def _floats(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
 
 
+_TABLE, _DRUM = uv.TABLE, uv.DRUM
 _COMMON = (
     Parameter("passes", 0, "", "number of passes; 0 = the fewest that leave no gap", low=0),
-    Parameter("margin", 0.005, "m", "minimum overlap of adjacent footprints", low=0.0),
+    Parameter("margin", uv.MARGIN, "m", "minimum overlap of adjacent footprints", low=0.0),
     Parameter("config", "auto", "", "IK branch of the scan ('auto': first feasible of run, ruf, ...)",
               choices=("auto", "run", "ruf", "rdn", "rdf", "lun", "luf", "ldn", "ldf")),
-    Parameter("sample_rate", 50.0, "Hz", "rate of the planned pose samples converted by IK", low=1.0),
-    Parameter("coverage_rate", 100.0, "Hz", "rate of the planned / logged samples used for coverage", low=1.0),
+    Parameter("sample_rate", uv.SAMPLE_RATE, "Hz", "rate of the planned pose samples converted by IK", low=1.0),
+    Parameter("coverage_rate", uv.COVERAGE_RATE, "Hz", "rate of the planned / logged samples used for coverage",
+              low=1.0),
     Parameter("controller", "inverse_dynamics", "", "joint-space controller tracking the scan",
               choices=("inverse_dynamics", "pd_gravity")),
     Parameter("model", "nominal", "", "controller's model of the robot", choices=("nominal", "uncertain")),
-    Parameter("omega", 20.0, "rad/s", "inverse dynamics: natural frequency (kp = ω²)", low=1e-6),
-    Parameter("zeta", 1.0, "", "inverse dynamics: damping ratio (kd = 2ζω)", low=1e-6),
-    Parameter("joint_kp", (1500.0, 1500.0, 1500.0, 100.0, 100.0, 100.0), "N·m/rad", "PD + gravity: kp"),
-    Parameter("joint_kd", (150.0, 150.0, 150.0, 6.0, 6.0, 6.0), "N·m·s/rad", "PD + gravity: kd"),
-    Parameter("control_period", 1e-3, "s", "sample period of the joint controller", low=1e-5),
+    Parameter("omega", uv.OMEGA, "rad/s", "inverse dynamics: natural frequency (kp = ω²)", low=1e-6),
+    Parameter("zeta", uv.ZETA, "", "inverse dynamics: damping ratio (kd = 2ζω)", low=1e-6),
+    Parameter("joint_kp", ik_scheme.JOINT_KP, "N·m/rad", "PD + gravity: kp"),
+    Parameter("joint_kd", ik_scheme.JOINT_KD, "N·m·s/rad", "PD + gravity: kd"),
+    Parameter("control_period", uv.CONTROL_PERIOD, "s", "sample period of the joint controller", low=1e-5),
 )
 
 _PLANE = (
     Parameter("duration", 30.0, "s", "scan duration (simulated time)", low=1e-2),
-    Parameter("plane_centre", (0.55, 0.0, -0.35), "m", "centre of the rectangle (a table top)"),
-    Parameter("plane_normal", (0.0, 0.0, 1.0), "", "outward normal (the lamp's side)"),
-    Parameter("plane_u_axis", (0.0, 1.0, 0.0), "", "direction of the passes (projected on the plane)"),
-    Parameter("plane_length", 0.40, "m", "side along the passes", low=1e-3),
-    Parameter("plane_width", 0.30, "m", "side across the passes", low=1e-3),
-    Parameter("distance", 0.20, "m", "lamp distance from the surface", low=1e-3),
+    Parameter("plane_centre", _floats(_TABLE.centre), "m", "centre of the rectangle (a table top)"),
+    Parameter("plane_normal", _floats(_TABLE.normal), "", "outward normal (the lamp's side)"),
+    Parameter("plane_u_axis", _floats(_TABLE.u_axis), "", "direction of the passes (projected on the plane)"),
+    Parameter("plane_length", _TABLE.length, "m", "side along the passes", low=1e-3),
+    Parameter("plane_width", _TABLE.width, "m", "side across the passes", low=1e-3),
+    Parameter("distance", uv.TABLE_DISTANCE, "m", "lamp distance from the surface", low=1e-3),
     Parameter("grid_u", 120, "", "coverage grid points along the passes", low=2),
     Parameter("grid_v", 90, "", "coverage grid points across the passes", low=2),
 )
 
 _CYLINDER = (
     Parameter("duration", 30.0, "s", "scan duration (simulated time)", low=1e-2),
-    Parameter("cylinder_axis_point", (0.70, 0.0, -0.30), "m", "point of the axis at height 0"),
-    Parameter("cylinder_axis", (0.0, 0.0, 1.0), "", "axis direction"),
-    Parameter("cylinder_reference", (1.0, 0.0, 0.0), "", "direction of angle 0"),
-    Parameter("cylinder_radius", 0.15, "m", "radius", low=1e-3),
-    Parameter("angle_start", 2.0 * math.pi / 3.0, "rad", "start angle of the arc (from the reference)"),
-    Parameter("angle_end", 4.0 * math.pi / 3.0, "rad", "end angle of the arc"),
-    Parameter("cylinder_height", 0.30, "m", "height of the patch along the axis", low=1e-3),
-    Parameter("distance", 0.15, "m", "lamp distance from the surface", low=1e-3),
+    Parameter("cylinder_axis_point", _floats(_DRUM.axis_point), "m", "point of the axis at height 0"),
+    Parameter("cylinder_axis", _floats(_DRUM.axis), "", "axis direction"),
+    Parameter("cylinder_reference", _floats(_DRUM.reference), "", "direction of angle 0"),
+    Parameter("cylinder_radius", _DRUM.radius, "m", "radius", low=1e-3),
+    Parameter("angle_start", _DRUM.angle_start, "rad", "start angle of the arc (from the reference)"),
+    Parameter("angle_end", _DRUM.angle_end, "rad", "end angle of the arc"),
+    Parameter("cylinder_height", _DRUM.height, "m", "height of the patch along the axis", low=1e-3),
+    Parameter("distance", uv.DRUM_DISTANCE, "m", "lamp distance from the surface", low=1e-3),
     Parameter("grid_u", 110, "", "coverage grid points along the arc", low=2),
     Parameter("grid_v", 100, "", "coverage grid points along the height", low=2),
 )
@@ -407,23 +431,25 @@ _CYLINDER = (
 _METRICS = ("coverage_planned", "coverage_executed", "distance_error_max", "normal_error_max",
             "scan_duration")
 
-register(Experiment(
+define_experiment(
     id="ch6-uv-scan-plane",
     title="UV-lamp raster scan of a planar rectangle at a fixed distance",
     source="001 ch. 6.1",
     description=("Lamp (30° square pyramid along z6 at the wrist centre) normal to a table top at a fixed "
                  "distance, footprint inside the rectangle, boustrophedon passes spaced to leave no "
                  "gap; one IK branch; executed with joint-space control; coverage planned and executed."),
-    parameters=_PLANE + _COMMON, run=_experiment_run("plane"), metrics=_METRICS))
+    parameters=_PLANE + _COMMON, study=partial(study, "plane"), measure=measure, figures=figures,
+    record=record, metrics=_METRICS)
 
-register(Experiment(
+define_experiment(
     id="ch6-uv-scan-cylinder",
     title="UV-lamp scan of a cylindrical patch at a fixed distance",
     source="001 ch. 6",
     description=("Lamp normal to the outside of a vertical cylinder at a fixed distance, circumferential "
                  "passes with the footprint (pyramid ∩ cylinder) inside the patch; one IK branch; executed "
                  "with joint-space control; coverage planned and executed."),
-    parameters=_CYLINDER + _COMMON, run=_experiment_run("cylinder"), metrics=_METRICS))
+    parameters=_CYLINDER + _COMMON, study=partial(study, "cylinder"), measure=measure, figures=figures,
+    record=record, metrics=_METRICS)
 
 
 def _scan_claim(kind: str):
@@ -449,16 +475,3 @@ def _scan_claim(kind: str):
 _scan_claim("plane")
 _scan_claim("cylinder")
 
-
-def build_uv_scan_scheme():
-    """The ``ch6-uv-scan-plane`` closed loop with default parameters (a short scan)."""
-    params = get_experiment("ch6-uv-scan-plane").resolve({"duration": 5.0})
-    _, _, jtraj = plan_from_params("plane", params)
-    return build_uv_scan_diagram(jtraj, params, logger=False)[0]
-
-
-register_scheme(BlockScheme(
-    name="ch6_uv_scan_closed_loop", figure="001 ch. 6",
-    title="UV scan: planned lamp trajectory → IK on one branch → joint trajectory source → "
-          "inverse dynamics → Puma 560",
-    build=build_uv_scan_scheme))

@@ -12,6 +12,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..registry import Registry, UnknownIdError
+from . import joint_via_ik
+from . import uv_scan
+from . import workspace
 
 __all__ = ["SchemeEntry", "CATALOG", "SCHEMES", "UnknownSchemeError"]
 
@@ -53,6 +56,24 @@ CATALOG: tuple[SchemeEntry, ...] = (
     # ---- document 001, chapters 2-4 (joint space) ----------------------------------------
     # ---- end 001 chapters 2-4 -------------------------------------------------------------
     # ---- document 001, chapters 5-6 (workspace, UV-lamp scanning) -------------------------
+    SchemeEntry("ch5_workspace_pd_gravity", "001", "Fig. 5.1",
+                "PD + gravity compensation in the workspace: u = Jᵀ(Kp e − Kd J q̇) + ĝ(q), pose error "
+                "with orientation",
+                lambda: workspace.build_workspace_pd_gravity_scheme(workspace.chapter5_pose_trajectory())),
+    SchemeEntry("ch5_workspace_inverse_dynamics", "001", "ch. 5",
+                "inverse dynamics in the workspace: u = M̂ J⁻¹(ẍd + Kd ė + Kp e − J̇q̇) + n̂, damped "
+                "inverse reported",
+                lambda: workspace.build_workspace_inverse_dynamics_scheme(
+                    workspace.chapter5_pose_trajectory())),
+    SchemeEntry("ch5_joint_via_ik", "001", "ch. 5.1",
+                "workspace trajectory → analytic IK at a lower rate → linear interpolation → joint PD "
+                "+ gravity",
+                lambda: joint_via_ik.build_joint_via_ik_scheme(workspace.chapter5_pose_trajectory()),
+                max_depth=2),
+    SchemeEntry("ch6_uv_scan_closed_loop", "001", "ch. 6",
+                "UV scan: planned lamp trajectory → IK on one branch → joint trajectory source → "
+                "inverse dynamics → Puma 560",
+                lambda: uv_scan.build_uv_scan_scheme(uv_scan.table_scan_joint_trajectory())),
     # ---- end 001 chapters 5-6 -------------------------------------------------------------
     # ---- document 003 (disturbance observers) ---------------------------------------------
     # ---- end 003 --------------------------------------------------------------------------
