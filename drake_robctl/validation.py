@@ -145,7 +145,7 @@ def as_transform_matrix(name: str, T, *, allow_none: bool = False) -> np.ndarray
         return T.GetAsMatrix4()
     arr = np.array(T, dtype=float)
     if arr.shape != (4, 4):
-        raise ValueError(f"{name} must be a RigidTransform or a 4x4 homogeneous transform, "
+        raise ValueError(f"{name} must be a 4x4 homogeneous transform or a RigidTransform, "
                          f"got shape {arr.shape}")
     check_finite(name, arr)
     if np.abs(arr[3] - np.array([0.0, 0.0, 0.0, 1.0])).max() > 1e-12:
