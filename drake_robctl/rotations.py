@@ -110,21 +110,9 @@ def rotation_vector(R) -> np.ndarray:
     r"""Rotation vector :math:`\theta\hat k` of ``R`` (the log map), :math:`\theta \in [0, \pi]`.
 
     :math:`R = \exp([\theta\hat k]_\times)`; at :math:`\theta = \pi` either sign of the axis is
-    the same rotation (the one returned is arbitrary, its size is π).
-
-    Parameters
-    ----------
-    R : (3, 3) array_like or RotationMatrix
-        A proper rotation matrix.
-
-    Returns
-    -------
-    ndarray, shape (3,)
-
-    Raises
-    ------
-    ValueError
-        If ``R`` is not a proper rotation matrix.
+    the same rotation (the one returned is arbitrary, its size is π).  ``R`` is a (3, 3)
+    array_like or a RotationMatrix; a ``ValueError`` names it if it is not a proper rotation.
+    Returns the (3,) vector θ k̂ (rad).
     """
     out = np.empty(3)
     _vector_into(as_rotation_matrix("R", R).ravel().tolist(), False, out)

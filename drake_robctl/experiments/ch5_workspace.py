@@ -372,37 +372,31 @@ _IK_PARAMS = (
 _METRICS = ("final_position_error", "final_orientation_error", "max_position_error",
             "max_orientation_error", "controller_time_per_step_us")
 
-define_experiment(
-    id="ch5-workspace-pd-gravity",
-    title="PD + gravity compensation in the workspace (position and orientation)",
-    source="001 ch. 5",
-    description=("Workspace PD + gravity u = Jᵀ(Kp e − Kd J q̇) + ĝ(q) on the tool pose (position "
-                 "and axis-angle orientation error), ctraj between two poses then hold; sampled "
-                 "at control_period; computation per control step measured."),
-    parameters=_COMMON + _PD_GAINS + _ORIENTATION,
-    study=partial(study, "workspace_pd_gravity"), measure=measure,
-    figures=partial(figures, "workspace PD + gravity"), record=record, metrics=_METRICS)
-
-define_experiment(
-    id="ch5-workspace-inverse-dynamics",
-    title="inverse dynamics in the workspace (position and orientation)",
-    source="001 ch. 5",
-    description=("Workspace inverse dynamics u = M̂ J⁻¹(ẍd + Kd ė + Kp e − J̇q̇) + n̂ (damped "
-                 "inverse near singularities, reported) on the same tool-pose trajectory."),
-    parameters=_COMMON + _ID_GAINS + _ORIENTATION,
-    study=partial(study, "workspace_inverse_dynamics"), measure=measure,
-    figures=partial(figures, "workspace inverse dynamics"), record=record, metrics=_METRICS)
-
-define_experiment(
-    id="ch5-joint-via-ik",
-    title="the report's scheme: workspace trajectory → IK at a lower rate → linear interpolation → joint control",
-    source="001 ch. 5.1",
-    description=("Analytic IK of the tool pose at ik_rate on one branch, linear interpolation "
-                 "(one IK period of delay), joint-space PD + gravity (or inverse dynamics) at "
-                 "control_period; same trajectory as the workspace controllers."),
-    parameters=_COMMON + _IK_PARAMS + _ID_GAINS,
-    study=partial(study, "joint_via_ik"), measure=measure,
-    figures=partial(figures, "joint control via IK"), record=record, metrics=_METRICS)
+#: (scheme, id, title, description, parameters, figure title) of the three experiments.
+_EXPERIMENTS = (
+    ("workspace_pd_gravity", "ch5-workspace-pd-gravity",
+     "PD + gravity compensation in the workspace (position and orientation)",
+     "Workspace PD + gravity u = Jᵀ(Kp e − Kd J q̇) + ĝ(q) on the tool pose (position and axis-angle "
+     "orientation error), ctraj between two poses then hold; sampled at control_period; computation "
+     "per control step measured.",
+     _COMMON + _PD_GAINS + _ORIENTATION, "workspace PD + gravity"),
+    ("workspace_inverse_dynamics", "ch5-workspace-inverse-dynamics",
+     "inverse dynamics in the workspace (position and orientation)",
+     "Workspace inverse dynamics u = M̂ J⁻¹(ẍd + Kd ė + Kp e − J̇q̇) + n̂ (damped inverse near "
+     "singularities, reported) on the same tool-pose trajectory.",
+     _COMMON + _ID_GAINS + _ORIENTATION, "workspace inverse dynamics"),
+    ("joint_via_ik", "ch5-joint-via-ik",
+     "the report's scheme: workspace trajectory → IK at a lower rate → linear interpolation → joint control",
+     "Analytic IK of the tool pose at ik_rate on one branch, linear interpolation (one IK period of "
+     "delay), joint-space PD + gravity (or inverse dynamics) at control_period; same trajectory as the "
+     "workspace controllers.",
+     _COMMON + _IK_PARAMS + _ID_GAINS, "joint control via IK"),
+)
+for _kind, _id, _title, _description, _parameters, _figure_title in _EXPERIMENTS:
+    define_experiment(id=_id, title=_title, source="001 ch. 5.1" if _kind == "joint_via_ik" else "001 ch. 5",
+                      description=_description, parameters=_parameters, study=partial(study, _kind),
+                      measure=measure, figures=partial(figures, _figure_title), record=record,
+                      metrics=_METRICS)
 
 
 def _claim(m):
