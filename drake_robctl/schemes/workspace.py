@@ -166,13 +166,9 @@ def build_pose_tracking_scheme(name: str, trajectory: CartesianTrajectory, contr
         "trajectory": trajectory, "q_initial": q_initial, "log_period": log_period})
 
 
-def _model(perturbation: PumaPerturbation | None):
-    return make_puma560_plant(perturbation=perturbation)
-
-
 # ---------------------------------------------------------------------- the two workspace laws
-def build_workspace_pd_gravity_scheme(trajectory: CartesianTrajectory,
-                                      kp=PD_KP, kd=PD_KD, *, tool=TOOL, orientation: str = "axis_angle",
+def build_workspace_pd_gravity_scheme(trajectory: CartesianTrajectory, kp=PD_KP, kd=PD_KD, *,
+                                      tool=TOOL, orientation: str = "axis_angle",
                                       period: float | None = CONTROL_PERIOD, q_initial=Q_INITIAL,
                                       model_perturbation: PumaPerturbation | None = None,
                                       log_period: float = LOG_PERIOD) -> Scheme:
@@ -212,7 +208,7 @@ def build_workspace_pd_gravity_scheme(trajectory: CartesianTrajectory,
     Scheme
         Named ``ch5_workspace_pd_gravity``; see :func:`build_pose_tracking_scheme`.
     """
-    model = _model(model_perturbation)
+    model = make_puma560_plant(perturbation=model_perturbation)
     controller = WorkspacePDGravityController(model, kp, kd, tool=tool, period=period,
                                               orientation=orientation)
     return build_pose_tracking_scheme("ch5_workspace_pd_gravity", trajectory, controller,
@@ -255,7 +251,7 @@ def build_workspace_inverse_dynamics_scheme(trajectory: CartesianTrajectory,
         Named ``ch5_workspace_inverse_dynamics``; scopes ``state``, ``actuation``,
         ``min_singular_value``, ``singularity_damping``.
     """
-    model = _model(model_perturbation)
+    model = make_puma560_plant(perturbation=model_perturbation)
     controller = WorkspaceInverseDynamicsController(model, kp, kd, tool=tool, period=period,
                                                     orientation=orientation)
     return build_pose_tracking_scheme(
