@@ -14,6 +14,16 @@ from drake_robctl.schemes.render import index_markdown, render_schemes
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 
 
+def _all_systems(diagram):
+    """Every system of ``diagram``, nested diagrams' systems included."""
+    found = []
+    for system in diagram.GetSystems():
+        found.append(system)
+        if hasattr(system, "GetSystems"):
+            found += _all_systems(system)
+    return found
+
+
 def _connected_inputs(diagram):
     """Every (system, input index) fed by a connection inside ``diagram``."""
     return {(system, int(index)) for system, index in diagram.connection_map()}
@@ -29,8 +39,9 @@ def test_catalog_entry_builds_a_scheme_whose_scopes_are_wired(entry):
     for name, sink in scheme.scopes.items():
         assert sink in systems and sink.get_name() == f"{name}_log"
         assert (sink, 0) in fed, f"scope {name!r} is not connected"
-    for block in scheme.blocks.values():
-        assert block in systems
+    nested = _all_systems(scheme.diagram)
+    for role, block in scheme.blocks.items():
+        assert any(block is s for s in nested), f"block {role!r} is not in the diagram"
 
 
 def test_catalog_covers_the_three_documents_with_unique_names():
