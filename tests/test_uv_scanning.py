@@ -13,10 +13,10 @@ from drake_robctl.experiments.registry import get_experiment
 from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
 from drake_robctl.planners.cartesian import UnreachablePathError
-from drake_robctl.planners.uv_scan import (LAMP_HALF_ANGLE, CylindricalPatch, PlanarPatch, coverage,
+from drake_robctl.planners.uv_lamp import (LAMP_HALF_ANGLE, CylindricalPatch, PlanarPatch, coverage,
                                            cylinder_footprint, lamp_surface_errors, lit_points,
-                                           plan_cylinder_scan, plan_plane_scan, plane_footprint_side,
-                                           scan_joint_trajectory)
+                                           plane_footprint_side)
+from drake_robctl.planners.uv_scan import plan_cylinder_scan, plan_plane_scan, scan_joint_trajectory
 from drake_robctl.plants.puma560 import UNCERTAIN_PUMA
 from drake_robctl.schemes import simulate_scheme
 from drake_robctl.schemes.uv_scan import build_uv_scan_scheme

@@ -38,9 +38,9 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from ..kinematics import puma560 as kin
-from ..planners.uv_scan import (Coverage, CylindricalPatch, PlanarPatch, SurfaceGrid, UVScanPlan,
-                                coverage, lamp_surface_errors, plan_cylinder_scan, plan_plane_scan,
-                                scan_joint_trajectory)
+from ..planners.uv_lamp import (Coverage, CylindricalPatch, PlanarPatch, SurfaceGrid, coverage,
+                                lamp_surface_errors)
+from ..planners.uv_scan import UVScanPlan, plan_cylinder_scan, plan_plane_scan, scan_joint_trajectory
 from ..planners.trajectory import JointTrajectory
 from ..plants.puma560 import UNCERTAIN_PUMA
 from ..schemes import Scheme, simulate_scheme

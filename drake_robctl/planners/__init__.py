@@ -33,23 +33,25 @@ from drake_robctl.planners.rectangle import (
 )
 from drake_robctl.planners.sources import CartesianTrajectorySource, JointTrajectorySource
 from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory
-from drake_robctl.planners.uv_scan import (
-    BRANCH_PREFERENCE,
+from drake_robctl.planners.uv_lamp import (
     LAMP_HALF_ANGLE,
     Coverage,
     CylinderFootprint,
     CylindricalPatch,
     PlanarPatch,
     SurfaceGrid,
-    UVScanPlan,
     coverage,
     cylinder_footprint,
     lamp_pyramid_contains,
     lamp_surface_errors,
     lit_points,
+    plane_footprint_side,
+)
+from drake_robctl.planners.uv_scan import (
+    BRANCH_PREFERENCE,
+    UVScanPlan,
     plan_cylinder_scan,
     plan_plane_scan,
-    plane_footprint_side,
     scan_joint_trajectory,
 )
 

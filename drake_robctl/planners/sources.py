@@ -53,7 +53,7 @@ class JointTrajectorySource(Diagram):
         :math:`q_d`.
     """
 
-    def __init__(self, traj: JointTrajectory):
+    def __init__(self, traj):
         super().__init__()
         # Checked by what the system uses, so that this module need not import the value
         # types (planners.trajectory builds its sources from here: one direction).
@@ -76,7 +76,7 @@ class JointTrajectorySource(Diagram):
         self.set_name("joint_trajectory_source")
 
     @property
-    def trajectory(self) -> JointTrajectory:
+    def trajectory(self):
         """The trajectory this system plays."""
         return self._traj
 
@@ -126,7 +126,7 @@ class CartesianTrajectorySource(LeafSystem):
         [a; α], the time derivative of ``desired_spatial_velocity``.
     """
 
-    def __init__(self, cart: CartesianTrajectory):
+    def __init__(self, cart):
         super().__init__()
         if not (hasattr(cart, "evaluate") and hasattr(cart, "T")):
             raise ValueError(f"cart must be a CartesianTrajectory, got {type(cart).__name__}")
@@ -146,7 +146,7 @@ class CartesianTrajectorySource(LeafSystem):
                                      prerequisites_of_calc=ticket)
 
     @property
-    def trajectory(self) -> CartesianTrajectory:
+    def trajectory(self):
         """The trajectory this system plays."""
         return self._cart
 

@@ -16,7 +16,8 @@ import numpy as np
 
 from ..planners.sources import JointTrajectorySource
 from ..planners.trajectory import JointTrajectory
-from ..planners.uv_scan import CylindricalPatch, PlanarPatch, plan_plane_scan, scan_joint_trajectory
+from ..planners.uv_lamp import CylindricalPatch, PlanarPatch
+from ..planners.uv_scan import plan_plane_scan, scan_joint_trajectory
 from ..plants.puma560 import PumaPerturbation, make_puma560_plant
 from ..validation import check_positive
 from .joint_via_ik import JOINT_LAWS, make_joint_controller
