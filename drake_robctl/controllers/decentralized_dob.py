@@ -8,15 +8,15 @@ disturbance observer per joint, all sampled with period :math:`T_s`.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_robctl.validation import as_vector, check_positive
 
-__all__ = ["DecentralizedDOBController"]
+__all__ = ["DecentralizedDOBController", "DecentralizedDOBController_"]
 
 
-class DecentralizedDOBController(LeafSystem):
-    """Bank of discrete SISO P-D controllers, each with its own disturbance observer.
+_DOC = """Bank of discrete SISO P-D controllers, each with its own disturbance observer.
 
     .. pydrake_system::
 
@@ -51,8 +51,9 @@ class DecentralizedDOBController(LeafSystem):
 
     Timing: the inputs are sampled at :math:`t_k` and :math:`\\tau_{m,k}` is held on ``actuation``
     over :math:`[t_k, t_{k+1})` (zero-order hold, no computational delay).  After the update at
-    :math:`t_k` the state holds :math:`v_{k+1}` (``observer_velocity``), :math:`\\tau_{m,k}`
-    (``actuation``) and :math:`\\tilde\\tau_k` (``disturbance_estimate``).  Before the first
+    :math:`t_k` the discrete state (one group, :math:`z = [v; \\tau_m; \\tilde\\tau]`) holds
+    :math:`v_{k+1}` (``observer_velocity``), :math:`\\tau_{m,k}` (``actuation``) and
+    :math:`\\tilde\\tau_k` (``disturbance_estimate``).  Before the first
     sample (and in a default context) all three are zero, i.e. :math:`v_0 = 0`: the robot is
     assumed to start at rest (see :meth:`set_observer_velocity` otherwise).  With a discrete
     plant of the same period, Drake evaluates both updates on the pre-update state, so the plant
@@ -89,134 +90,155 @@ class DecentralizedDOBController(LeafSystem):
     ------
     ValueError
         If a parameter has the wrong size or is out of range (the message names it).
+
+    Notes
+    -----
+    The system is a scalar-type template (``DecentralizedDOBController_[T]``, double and
+    AutoDiffXd) with its state in one discrete group, so Drake's ``Linearize`` gives its
+    update as matrices: :mod:`drake_robctl.analysis.sampled_loop` analyses the sampled loop
+    from the very system the simulation runs.
     """
 
-    def __init__(self, n: int, kp, kd, omega_r, inertia_estimate, period: float, *,
-                 torque_estimate: bool = False):
-        super().__init__()
-        if int(n) != n or n < 1:
-            raise ValueError(f"n must be an integer >= 1, got {n!r}")
-        n = int(n)
-        self._n = n
-        self._kp = as_vector("kp", kp, n)
-        self._kd = as_vector("kd", kd, n)
-        self._omega_r = as_vector("omega_r", omega_r, n)
-        self._inertia_estimate = as_vector("inertia_estimate", inertia_estimate, n)
-        for name, value, low in (("kp", self._kp, "> 0"), ("kd", self._kd, "> 0"),
-                                 ("inertia_estimate", self._inertia_estimate, "> 0")):
-            if np.any(value <= 0.0):
-                raise ValueError(f"{name} must be {low} for every joint, got {value}")
-        if np.any(self._omega_r < 0.0):
-            raise ValueError(f"omega_r must be >= 0 for every joint, got {self._omega_r}")
-        self._period = check_positive("period", period)
-        self._observer_gain = self._inertia_estimate * self._omega_r  # M̂·Kr
 
-        self._estimated_state = self.DeclareVectorInputPort("estimated_state", 2 * n)
-        self._desired_state = self.DeclareVectorInputPort("desired_state", 2 * n)
-        self._desired_acceleration = self.DeclareVectorInputPort("desired_acceleration", n)
-        self._torque_feedforward = (self.DeclareVectorInputPort("torque_feedforward", n)
-                                    if torque_estimate else None)
+def _declare(self, n, kp, kd, omega_r, inertia_estimate, period, torque_estimate):
+    """Validate the parameters and declare ports and state (shared by every scalar type)."""
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+    n = int(n)
+    self._n = n
+    self._kp = as_vector("kp", kp, n)
+    self._kd = as_vector("kd", kd, n)
+    self._omega_r = as_vector("omega_r", omega_r, n)
+    self._inertia_estimate = as_vector("inertia_estimate", inertia_estimate, n)
+    for name, value, low in (("kp", self._kp, "> 0"), ("kd", self._kd, "> 0"),
+                             ("inertia_estimate", self._inertia_estimate, "> 0")):
+        if np.any(value <= 0.0):
+            raise ValueError(f"{name} must be {low} for every joint, got {value}")
+    if np.any(self._omega_r < 0.0):
+        raise ValueError(f"omega_r must be >= 0 for every joint, got {self._omega_r}")
+    self._period = check_positive("period", period)
+    self._observer_gain = self._inertia_estimate * self._omega_r  # M̂·Kr
 
-        self._v_index = self.DeclareDiscreteState(n)          # model velocity v
-        self._tau_index = self.DeclareDiscreteState(n)        # held motor torque τ_m
-        self._estimate_index = self.DeclareDiscreteState(n)   # observer estimate M̂·Kr·r
-        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+    self._estimated_state = self.DeclareVectorInputPort("estimated_state", 2 * n)
+    self._desired_state = self.DeclareVectorInputPort("desired_state", 2 * n)
+    self._desired_acceleration = self.DeclareVectorInputPort("desired_acceleration", n)
+    self._torque_feedforward = (self.DeclareVectorInputPort("torque_feedforward", n)
+                                if torque_estimate else None)
 
-        self._actuation = self.DeclareStateOutputPort("actuation", self._tau_index)
-        self._observer_velocity = self.DeclareStateOutputPort("observer_velocity", self._v_index)
-        self._disturbance_estimate = self.DeclareStateOutputPort("disturbance_estimate",
-                                                                 self._estimate_index)
+    # One discrete group z = [v; τ_m; τ̃]: model velocity, held motor torque, observer estimate.
+    self._state_index = self.DeclareDiscreteState(3 * n)
+    self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
 
-    # -- parameters ------------------------------------------------------------------------
-    @property
-    def num_joints(self) -> int:
-        """Number of joints ``n``."""
-        return self._n
+    def slice_output(name, k):
+        def calc(context, output):
+            output.SetFromVector(context.get_discrete_state(self._state_index)
+                                 .CopyToVector()[k * n:(k + 1) * n])
+        return self.DeclareVectorOutputPort(name, n, calc,
+                                            prerequisites_of_calc={self.xd_ticket()})
 
-    @property
-    def period(self) -> float:
-        """Sample period :math:`T_s` [s]."""
-        return self._period
+    self._actuation = slice_output("actuation", 1)
+    self._observer_velocity = slice_output("observer_velocity", 0)
+    self._disturbance_estimate = slice_output("disturbance_estimate", 2)
 
-    @property
-    def kp(self) -> np.ndarray:
-        """Position gains :math:`K_p` (copy)."""
-        return self._kp.copy()
 
-    @property
-    def kd(self) -> np.ndarray:
-        """Velocity gains :math:`K_v` (copy)."""
-        return self._kd.copy()
+@TemplateSystem.define("DecentralizedDOBController_")
+def DecentralizedDOBController_(T):
+    """Scalar-type template of :class:`DecentralizedDOBController` (double, AutoDiffXd)."""
 
-    @property
-    def omega_r(self) -> np.ndarray:
-        """Observer gains :math:`K_r` (copy)."""
-        return self._omega_r.copy()
+    class Impl(LeafSystem_[T]):
+        __doc__ = _DOC
 
-    @property
-    def inertia_estimate(self) -> np.ndarray:
-        """Diagonal of :math:`\\hat M` (copy)."""
-        return self._inertia_estimate.copy()
+        def _construct(self, n: int, kp, kd, omega_r, inertia_estimate, period: float, *,
+                       torque_estimate: bool = False, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _declare(self, n, kp, kd, omega_r, inertia_estimate, period, torque_estimate)
 
-    @property
-    def has_observer(self) -> bool:
-        """False iff every :math:`K_r` is 0 (the block is then P-D alone)."""
-        return bool(np.any(self._omega_r > 0.0))
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._n, other._kp, other._kd, other._omega_r,
+                            other._inertia_estimate, other._period,
+                            torque_estimate=other._torque_feedforward is not None,
+                            converter=converter)
 
-    # -- ports -----------------------------------------------------------------------------
-    def get_input_port_estimated_state(self):
-        """Input: measured joint state :math:`[q, \\dot q]` (2n)."""
-        return self._estimated_state
+        # -- parameters --------------------------------------------------------------------
+        num_joints = property(lambda self: self._n, doc="Number of joints ``n``.")
+        period = property(lambda self: self._period, doc="Sample period :math:`T_s` [s].")
+        kp = property(lambda self: self._kp.copy(), doc="Position gains :math:`K_p` (copy).")
+        kd = property(lambda self: self._kd.copy(), doc="Velocity gains :math:`K_v` (copy).")
+        omega_r = property(lambda self: self._omega_r.copy(),
+                           doc="Observer gains :math:`K_r` (copy).")
+        inertia_estimate = property(lambda self: self._inertia_estimate.copy(),
+                                    doc="Diagonal of :math:`\\hat M` (copy).")
+        has_observer = property(lambda self: bool(np.any(self._omega_r > 0.0)),
+                                doc="False iff every :math:`K_r` is 0 (the block is then P-D "
+                                    "alone).")
 
-    def get_input_port_desired_state(self):
-        """Input: desired :math:`[q_d, \\dot q_d]` (2n)."""
-        return self._desired_state
+        def with_period(self, period: float):
+            """The same bank (gains, estimate, inputs) sampled with another ``period`` [s]."""
+            return type(self)(self._n, self._kp, self._kd, self._omega_r,
+                              self._inertia_estimate, period,
+                              torque_estimate=self._torque_feedforward is not None)
 
-    def get_input_port_desired_acceleration(self):
-        """Input: desired :math:`\\ddot q_d` (n)."""
-        return self._desired_acceleration
+        # -- ports -------------------------------------------------------------------------
+        def get_input_port_estimated_state(self):
+            """Input: measured joint state :math:`[q, \\dot q]` (2n)."""
+            return self._estimated_state
 
-    def get_input_port_torque_feedforward(self):
-        """Input: a-priori torque estimate :math:`\\hat\\tau_d` (n).
+        def get_input_port_desired_state(self):
+            """Input: desired :math:`[q_d, \\dot q_d]` (2n)."""
+            return self._desired_state
 
-        Raises
-        ------
-        RuntimeError
-            If the controller was built without ``torque_estimate=True``.
-        """
-        if self._torque_feedforward is None:
-            raise RuntimeError("this DecentralizedDOBController has no torque_feedforward "
-                               "input (build it with torque_estimate=True)")
-        return self._torque_feedforward
+        def get_input_port_desired_acceleration(self):
+            """Input: desired :math:`\\ddot q_d` (n)."""
+            return self._desired_acceleration
 
-    def get_output_port_actuation(self):
-        """Output: held motor torque :math:`\\tau_{m,k}` (n) [N·m]."""
-        return self._actuation
+        def get_input_port_torque_feedforward(self):
+            """Input: a-priori torque estimate :math:`\\hat\\tau_d` (n).
 
-    def get_output_port_observer_velocity(self):
-        """Output: observer model velocity :math:`v_{k+1}` (n) [rad/s]."""
-        return self._observer_velocity
+            Raises
+            ------
+            RuntimeError
+                If the controller was built without ``torque_estimate=True``.
+            """
+            if self._torque_feedforward is None:
+                raise RuntimeError("this DecentralizedDOBController has no torque_feedforward "
+                                   "input (build it with torque_estimate=True)")
+            return self._torque_feedforward
 
-    def get_output_port_disturbance_estimate(self):
-        """Output: observer torque estimate :math:`\\hat M K_r r_k` (n) [N·m]."""
-        return self._disturbance_estimate
+        def get_output_port_actuation(self):
+            """Output: held motor torque :math:`\\tau_{m,k}` (n) [N·m]."""
+            return self._actuation
 
-    def set_observer_velocity(self, context, velocity) -> None:
-        """Set the observer model velocity :math:`v` in ``context`` (e.g. the initial q̇)."""
-        context.SetDiscreteState(int(self._v_index), as_vector("velocity", velocity, self._n))
+        def get_output_port_observer_velocity(self):
+            """Output: observer model velocity :math:`v_{k+1}` (n) [rad/s]."""
+            return self._observer_velocity
 
-    # -- the recursion (eqs. 14-17) ----------------------------------------------------------
-    def _update(self, context, discrete_state):
-        n = self._n
-        x = self._estimated_state.Eval(context)
-        xd = self._desired_state.Eval(context)
-        a = (self._kp * (xd[:n] - x[:n]) + self._kd * (xd[n:] - x[n:])
-             + self._desired_acceleration.Eval(context))
-        v = context.get_discrete_state(self._v_index).get_value()
-        estimate = self._observer_gain * (v - x[n:])
-        tau = self._inertia_estimate * a + estimate
-        if self._torque_feedforward is not None:
-            tau = tau + self._torque_feedforward.Eval(context)
-        discrete_state.get_mutable_vector(self._v_index).SetFromVector(v + self._period * a)
-        discrete_state.get_mutable_vector(self._tau_index).SetFromVector(tau)
-        discrete_state.get_mutable_vector(self._estimate_index).SetFromVector(estimate)
+        def get_output_port_disturbance_estimate(self):
+            """Output: observer torque estimate :math:`\\hat M K_r r_k` (n) [N·m]."""
+            return self._disturbance_estimate
+
+        def set_observer_velocity(self, context, velocity) -> None:
+            """Set the observer model velocity :math:`v` in ``context`` (e.g. the initial q̇)."""
+            z = context.get_discrete_state(self._state_index).CopyToVector()
+            z[:self._n] = as_vector("velocity", velocity, self._n)
+            context.SetDiscreteState(int(self._state_index), z)
+
+        # -- the recursion (eqs. 14-17) ------------------------------------------------------
+        def _update(self, context, discrete_state):
+            n = self._n
+            x = self._estimated_state.Eval(context)
+            xd = self._desired_state.Eval(context)
+            a = (self._kp * (xd[:n] - x[:n]) + self._kd * (xd[n:] - x[n:])
+                 + self._desired_acceleration.Eval(context))
+            v = context.get_discrete_state(self._state_index).CopyToVector()[:n]
+            estimate = self._observer_gain * (v - x[n:])
+            tau = self._inertia_estimate * a + estimate
+            if self._torque_feedforward is not None:
+                tau = tau + self._torque_feedforward.Eval(context)
+            discrete_state.get_mutable_vector(self._state_index).SetFromVector(
+                np.concatenate([v + self._period * a, tau, estimate]))
+
+    return Impl
+
+
+#: The double-valued controller (``DecentralizedDOBController_[float]``).
+DecentralizedDOBController = DecentralizedDOBController_[None]
