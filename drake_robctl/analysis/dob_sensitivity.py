@@ -66,10 +66,9 @@ and Routh-Hurwitz gives stability iff (paper, after eq. 12)
 
 (The last one is :math:`a_2 a_1 > a_3 a_0`; :math:`a_2 > 0` then follows.)
 
-Transfer functions are returned as :class:`scipy.signal.TransferFunction` objects (continuous,
-coefficients in descending powers of ``s``; scipy scales them to a monic denominator; not
-reduced: the cancelling factor :math:`s+\\omega_r` of the nominal case is kept unless stated).  Polynomials are numpy
-coefficient arrays in descending powers.
+Polynomials are numpy coefficient arrays in descending powers.  The transfer functions of
+eqs. 7-9 are in :mod:`drake_robctl.analysis.dob_transfer_functions` (SciPy's signal module is
+imported only there).
 
 Metrics (experiment ``dob-sensitivity``)
 ----------------------------------------
@@ -94,7 +93,6 @@ from dataclasses import dataclass
 from itertools import permutations
 
 import numpy as np
-from scipy import signal
 
 from drake_robctl.validation import as_vector, check_finite, check_positive
 
@@ -108,10 +106,7 @@ __all__ = [
     "StabilityBounds",
     "SensitivityGrid",
     "mismatch_coefficients",
-    "nominal_tracking_tf",
-    "nominal_regulation_tf",
-    "tracking_tf",
-    "regulation_tf",
+    "servo_polynomial",
     "characteristic_polynomial",
     "characteristic_roots",
     "routh_table",
@@ -124,9 +119,7 @@ __all__ = [
     "sensitivity_grid",
     "min_damping",
     "max_time_constant_ratio",
-    "plot_root_loci",
-    "plot_root_locus_envelopes",
-    "plot_stability_region",
+    "grid_axis",
 ]
 
 #: Inertia mismatch range of Figs. 5-6: M̂/2 <= M <= 2 M̂.
@@ -144,7 +137,7 @@ _REFERENCES = ("nominal", "servo")
 
 
 # ----------------------------------------------------------------------------------------------
-# Parameters and transfer functions
+# Parameters and the characteristic polynomial
 # ----------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
@@ -205,61 +198,14 @@ def mismatch_coefficients(inertia: float, inertia_estimate: float, omega_n: floa
     )
 
 
-def _servo_polynomial(omega_n: float, zeta: float) -> np.ndarray:
+def servo_polynomial(omega_n: float, zeta: float) -> np.ndarray:
+    """Coefficients of the nominal servo polynomial :math:`s^2 + 2\\zeta\\omega_n s + \\omega_n^2`."""
     return np.array([1.0, 2.0 * zeta * omega_n, omega_n ** 2])
 
 
-def _pd_polynomial(omega_n: float, zeta: float, acceleration_feedforward: bool) -> np.ndarray:
-    """C(s) = 2ζωn s + ωn², plus s² with desired-acceleration feed-forward."""
-    if acceleration_feedforward:
-        return _servo_polynomial(omega_n, zeta)
-    return np.array([0.0, 2.0 * zeta * omega_n, omega_n ** 2])
-
-
 def _check_servo(omega_n, zeta):
+    """``omega_n`` and ``zeta``, each checked > 0."""
     return check_positive("omega_n", omega_n), check_positive("zeta", zeta)
-
-
-def nominal_tracking_tf(omega_n: float, zeta: float, *,
-                        acceleration_feedforward: bool = False) -> signal.TransferFunction:
-    """Nominal tracking transfer function :math:`q/q_d` (eq. 7), observer pole cancelled.
-
-    .. math::
-
-        \\hat F_t(s) = \\frac{2\\zeta\\omega_n s + \\omega_n^2}{s^2 + 2\\zeta\\omega_n s + \\omega_n^2}
-
-    With ``acceleration_feedforward`` (the control also adds :math:`\\ddot q_d`) it is 1.
-
-    Raises
-    ------
-    ValueError
-        If ``omega_n`` or ``zeta`` is not > 0.
-    """
-    omega_n, zeta = _check_servo(omega_n, zeta)
-    num = _pd_polynomial(omega_n, zeta, acceleration_feedforward)
-    return signal.TransferFunction(np.trim_zeros(num, "f"), _servo_polynomial(omega_n, zeta))
-
-
-def nominal_regulation_tf(omega_n: float, zeta: float,
-                          omega_r: float) -> signal.TransferFunction:
-    """Nominal regulation transfer function :math:`q/u_p` (eq. 8).
-
-    .. math::
-
-        \\hat F_r(s) = \\frac{s}{(s^2 + 2\\zeta\\omega_n s + \\omega_n^2)(s + \\omega_r)}
-
-    ``u_p`` is the equivalent disturbance at the input in acceleration units,
-    :math:`u_p = -\\tau_L/\\hat M`.  The zero at ``s = 0`` is the disturbance rejection.
-
-    Raises
-    ------
-    ValueError
-        If ``omega_n``, ``zeta`` or ``omega_r`` is not > 0.
-    """
-    omega_n, zeta = _check_servo(omega_n, zeta)
-    omega_r = check_positive("omega_r", omega_r)
-    den = np.polymul(_servo_polynomial(omega_n, zeta), [1.0, omega_r])
-    return signal.TransferFunction([1.0, 0.0], den)
 
 
 def characteristic_polynomial(zeta: float, bandwidth_ratio: float, delta: float = 0.0,
@@ -305,52 +251,6 @@ def characteristic_polynomial(zeta: float, bandwidth_ratio: float, delta: float 
         (1.0 + 2.0 * zeta * w + gamma) * omega_n ** 2,
         w * omega_n ** 3,
     ])
-
-
-def tracking_tf(omega_n: float, zeta: float, omega_r: float, delta: float = 0.0,
-                beta: float = 0.0, gamma: float = 0.0, *,
-                acceleration_feedforward: bool = False) -> signal.TransferFunction:
-    """Tracking transfer function :math:`q/q_d` with model mismatch (eq. 9 times eq. 7).
-
-    .. math::
-
-        F_t(s) = \\frac{(s + \\omega_r)\\,C(s)}{P_c(s)}, \\qquad
-        C(s) = 2\\zeta\\omega_n s + \\omega_n^2\\ \\ (+\\,s^2 \\text{ with feed-forward})
-
-    Not reduced: for δ = β = γ = 0 the factor :math:`s+\\omega_r` cancels and this equals
-    :func:`nominal_tracking_tf`.
-
-    Raises
-    ------
-    ValueError
-        If ``omega_n``, ``zeta`` or ``omega_r`` is not > 0.
-    """
-    omega_n, zeta = _check_servo(omega_n, zeta)
-    omega_r = check_positive("omega_r", omega_r)
-    den = characteristic_polynomial(zeta, omega_r / omega_n, delta, beta, gamma, omega_n=omega_n)
-    num = np.polymul([1.0, omega_r], _pd_polynomial(omega_n, zeta, acceleration_feedforward))
-    return signal.TransferFunction(np.trim_zeros(num, "f"), den)
-
-
-def regulation_tf(omega_n: float, zeta: float, omega_r: float, delta: float = 0.0,
-                  beta: float = 0.0, gamma: float = 0.0) -> signal.TransferFunction:
-    """Regulation transfer function :math:`q/u_p` with model mismatch (eq. 9 times eq. 8).
-
-    .. math::
-
-        F_r(s) = \\frac{s}{P_c(s)}, \\qquad u_p = -\\tau_L/\\hat M
-
-    The zero at the origin survives any mismatch: a constant load is always rejected.
-
-    Raises
-    ------
-    ValueError
-        If ``omega_n``, ``zeta`` or ``omega_r`` is not > 0.
-    """
-    omega_n, zeta = _check_servo(omega_n, zeta)
-    omega_r = check_positive("omega_r", omega_r)
-    den = characteristic_polynomial(zeta, omega_r / omega_n, delta, beta, gamma, omega_n=omega_n)
-    return signal.TransferFunction([1.0, 0.0], den)
 
 
 def characteristic_roots(zeta: float, bandwidth_ratio: float, delta: float = 0.0,
@@ -497,20 +397,43 @@ def _track(roots_sequence: np.ndarray) -> np.ndarray:
 
 
 def root_loci(delta_values, bandwidth_ratios, *, zeta: float = PAPER_ZETA,
-              beta: float = 0.0, gamma: float = PAPER_GAMMA) -> np.ndarray:
+              beta: float = 0.0, gamma: float = PAPER_GAMMA, along: str = "delta") -> np.ndarray:
     """Roots of :math:`P_c` in :math:`s/\\omega_n` over a (W, δ) grid (paper Fig. 5).
+
+    Parameters
+    ----------
+    delta_values, bandwidth_ratios : array_like
+        The grid.
+    zeta, beta, gamma : float
+        Fixed coefficients.
+    along : {"delta", "bandwidth_ratio"}
+        The parameter each locus is drawn along: loci w.r.t. δ, one per W (Fig. 5's full
+        lines), or w.r.t. W, one per δ (its dotted lines).
 
     Returns
     -------
     numpy.ndarray
-        Complex array ``(len(bandwidth_ratios), len(delta_values), 3)``; along the δ axis the
-        three roots are ordered as continuous branches (nearest-neighbour matching).
+        Complex array ``(len(bandwidth_ratios), len(delta_values), 3)`` for ``along="delta"``,
+        ``(len(delta_values), len(bandwidth_ratios), 3)`` for ``along="bandwidth_ratio"``;
+        along the locus axis the three roots are ordered as continuous branches
+        (nearest-neighbour matching).
+
+    Raises
+    ------
+    ValueError
+        If ``along`` is not one of the two names.
     """
     deltas = as_vector("delta_values", delta_values)
     ws = as_vector("bandwidth_ratios", bandwidth_ratios)
-    out = np.empty((ws.size, deltas.size, 3), dtype=complex)
-    for i, w in enumerate(ws):
-        out[i] = _track(np.array([characteristic_roots(zeta, w, d, beta, gamma) for d in deltas]))
+    if along not in ("delta", "bandwidth_ratio"):
+        raise ValueError(f"along must be 'delta' or 'bandwidth_ratio', got {along!r}")
+    by_delta = along == "delta"
+    lines, points = (ws, deltas) if by_delta else (deltas, ws)
+    out = np.empty((lines.size, points.size, 3), dtype=complex)
+    for i, line in enumerate(lines):
+        out[i] = _track(np.array([
+            characteristic_roots(zeta, *((line, x) if by_delta else (x, line)), beta, gamma)
+            for x in points]))
     return out
 
 
@@ -548,6 +471,15 @@ class SensitivityGrid:
         """Smallest damping ratio over the roots and over β, shape ``(nW, nδ)``."""
         return damping_ratios(self.roots).min(axis=(-1, -2))
 
+    def routh_hurwitz_margin(self) -> float:
+        """Smallest :math:`\\delta_{max}(W, \\beta) - \\delta` over the grid (> 0: every point is stable).
+
+        :math:`\\delta_{max}` is the Routh-Hurwitz bound of :func:`stability_bounds`.
+        """
+        bound = np.array([[stability_bounds(self.zeta, w, b, self.gamma).delta_max
+                           for b in self.beta_values] for w in self.bandwidth_ratios])  # (nW, nβ)
+        return float((bound[:, None, :] - self.delta_values[None, :, None]).min())
+
     def time_constant_ratio_map(self, reference: str = "nominal") -> np.ndarray:
         """Largest time-constant ratio over β, shape ``(nW, nδ)``.
 
@@ -568,11 +500,12 @@ class SensitivityGrid:
         if reference == "nominal":
             tau_ref = time_constants(self.nominal_roots).max(axis=-1)[:, None]
         else:
-            tau_ref = time_constants(np.roots(_servo_polynomial(1.0, self.zeta))).max()
+            tau_ref = time_constants(np.roots(servo_polynomial(1.0, self.zeta))).max()
         return tau / tau_ref
 
 
-def _grid_axis(name, values, default_range, n):
+def grid_axis(name: str, values, default_range: tuple[float, float], n: int) -> np.ndarray:
+    """A grid axis: ``values`` as a finite vector, or ``n`` points over ``default_range`` if None."""
     if values is None:
         return np.linspace(default_range[0], default_range[1], n)
     return as_vector(name, np.atleast_1d(np.asarray(values, dtype=float)))
@@ -600,9 +533,9 @@ def sensitivity_grid(delta_values=None, bandwidth_ratios=None, beta_values=None,
     ValueError
         If ``zeta`` <= 0, a bandwidth ratio is <= 0 or a value is not finite.
     """
-    deltas = _grid_axis("delta_values", delta_values, PAPER_DELTA_RANGE, 151)
-    ws = _grid_axis("bandwidth_ratios", bandwidth_ratios, PAPER_BANDWIDTH_RATIO_RANGE, 71)
-    betas = _grid_axis("beta_values", beta_values, (0.0, 0.0), 1)
+    deltas = grid_axis("delta_values", delta_values, PAPER_DELTA_RANGE, 151)
+    ws = grid_axis("bandwidth_ratios", bandwidth_ratios, PAPER_BANDWIDTH_RATIO_RANGE, 71)
+    betas = grid_axis("beta_values", beta_values, (0.0, 0.0), 1)
     zeta = check_positive("zeta", zeta)
     check_finite("gamma", gamma)
     if np.any(ws <= 0.0):
@@ -612,7 +545,7 @@ def sensitivity_grid(delta_values=None, bandwidth_ratios=None, beta_values=None,
     roots = _cubic_roots(coeffs)
     # Nominal roots in closed form (eq. 10 factors): at ζ = W = 1 the root is triple, where a
     # numerical root finder would lose ~eps**(1/3) of accuracy.
-    servo_roots = np.roots(_servo_polynomial(1.0, zeta)).astype(complex)
+    servo_roots = np.roots(servo_polynomial(1.0, zeta)).astype(complex)
     nominal = np.array([np.append(servo_roots, -wi) for wi in ws])
     return SensitivityGrid(deltas, ws, betas, zeta, float(gamma), roots, nominal)
 
@@ -655,164 +588,3 @@ def max_time_constant_ratio(delta_values=None, bandwidth_ratios=None, beta_value
     """
     grid = sensitivity_grid(delta_values, bandwidth_ratios, beta_values, zeta=zeta, gamma=gamma)
     return float(grid.time_constant_ratio_map(reference).max())
-
-
-# ----------------------------------------------------------------------------------------------
-# Plots
-# ----------------------------------------------------------------------------------------------
-
-def _new_axes(ax, ncols=1, figsize=(6.0, 5.0)):
-    """A new headless ``Figure`` (not registered with pyplot, so nothing leaks) or ``ax``."""
-    from matplotlib.figure import Figure
-
-    if ax is not None:
-        return ax.figure, ax
-    fig = Figure(figsize=figsize)
-    axes = fig.subplots(1, ncols, squeeze=False)
-    return fig, axes[0, 0] if ncols == 1 else axes[0]
-
-
-def _colors(n):
-    import matplotlib
-
-    return matplotlib.colormaps["viridis"](np.linspace(0.0, 0.9, n))
-
-
-def _damping_line(ax, zeta_line, height):
-    """Draw the constant-damping rays Re(s) = −ζ|s| up to |Im(s)| = ``height``."""
-    theta = np.arccos(zeta_line)
-    r = np.array([0.0, height / np.sin(theta)])
-    for sign in (1.0, -1.0):
-        ax.plot(-r * np.cos(theta), sign * r * np.sin(theta), color="0.6", lw=0.8, ls="--")
-
-
-def plot_root_loci(delta_values=None, bandwidth_ratios=None, *, zeta: float = PAPER_ZETA,
-                   beta: float = 0.0, gamma: float = PAPER_GAMMA, n_lines: int = 6, ax=None):
-    """Root loci of :math:`P_c` in :math:`s/\\omega_n` w.r.t. δ (full) and W (dotted), Fig. 5.
-
-    Parameters
-    ----------
-    delta_values, bandwidth_ratios : array_like, optional
-        Defaults: [−0.5, 1] and [0.5, 4] (101 points each).
-    n_lines : int, optional
-        Number of W values drawn as δ-loci and of δ values drawn as W-loci.
-    ax : matplotlib.axes.Axes, optional
-        Draw into this axes instead of a new figure.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    deltas = _grid_axis("delta_values", delta_values, PAPER_DELTA_RANGE, 101)
-    ws = _grid_axis("bandwidth_ratios", bandwidth_ratios, PAPER_BANDWIDTH_RATIO_RANGE, 101)
-    fig, ax = _new_axes(ax)
-    w_lines = np.linspace(ws[0], ws[-1], n_lines)
-    d_lines = np.linspace(deltas[0], deltas[-1], n_lines)
-    colors = _colors(n_lines)
-    loci_d = root_loci(deltas, w_lines, zeta=zeta, beta=beta, gamma=gamma)
-    for i, w in enumerate(w_lines):
-        for b in range(3):
-            ax.plot(loci_d[i, :, b].real, loci_d[i, :, b].imag, "-", color=colors[i],
-                    lw=1.2, label=f"W = {w:.2f}" if b == 0 else None)
-    for j, d in enumerate(d_lines):
-        loci_w = _track(np.array([characteristic_roots(zeta, w, d, beta, gamma) for w in ws]))
-        for b in range(3):
-            ax.plot(loci_w[:, b].real, loci_w[:, b].imag, ":", color="k", lw=0.8,
-                    label="W-loci (δ fixed)" if (j == 0 and b == 0) else None)
-    _damping_line(ax, 0.5, 1.3 * np.abs(loci_d.imag).max())
-    ax.axvline(0.0, color="0.3", lw=0.8)
-    ax.axhline(0.0, color="0.3", lw=0.8)
-    ax.set_xlabel("Re(s)/ωn")
-    ax.set_ylabel("Im(s)/ωn")
-    ax.set_title(f"Root loci of Pc: δ ∈ [{deltas[0]:g}, {deltas[-1]:g}] (full), "
-                 f"W (dotted); ζ={zeta:g}, β={beta:g}, γ={gamma:g}; dashed: ζ = 0.5", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
-    return fig
-
-
-def plot_root_locus_envelopes(grid: SensitivityGrid | None = None, *, n_w_regions: int = 5):
-    """Envelopes of the root loci (Fig. 6): region of the s-plane swept, damping, time constant.
-
-    Three panels: (a) for a few W, the roots of :math:`P_c` over the whole (δ, β) grid with the
-    ζ = 0.5 lines; (b) minimum damping ratio over roots and β versus δ, one curve per W;
-    (c) largest time-constant ratio (``reference="nominal"``) versus δ.
-
-    Parameters
-    ----------
-    grid : SensitivityGrid, optional
-        Default: ``sensitivity_grid(beta_values=np.linspace(0, 1, 11), bandwidth_ratios=
-        np.linspace(0.5, 4, 8))``.
-    n_w_regions : int, optional
-        Number of W values shown in panel (a).
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    if grid is None:
-        grid = sensitivity_grid(bandwidth_ratios=np.linspace(0.5, 4.0, 8),
-                                beta_values=np.linspace(*PAPER_BETA_RANGE, 11))
-    fig, axes = _new_axes(None, ncols=3, figsize=(15.0, 4.8))
-    nw = grid.bandwidth_ratios.size
-    colors = _colors(nw)
-    shown = np.unique(np.linspace(0, nw - 1, min(n_w_regions, nw)).round().astype(int))
-    for i in shown:
-        r = grid.roots[i].ravel()
-        axes[0].plot(r.real, r.imag, ".", ms=2, color=colors[i],
-                     label=f"W = {grid.bandwidth_ratios[i]:.2f}")
-    _damping_line(axes[0], 0.5, 1.3 * np.abs(grid.roots[shown].imag).max())
-    axes[0].set_xlabel("Re(s)/ωn")
-    axes[0].set_ylabel("Im(s)/ωn")
-    axes[0].set_title("(a) region swept by the roots", fontsize=9)
-    axes[0].legend(fontsize=7, markerscale=4)
-    zmap = grid.min_damping_map
-    tmap = grid.time_constant_ratio_map("nominal")
-    for i in range(nw):
-        lbl = f"W = {grid.bandwidth_ratios[i]:.2f}"
-        axes[1].plot(grid.delta_values, zmap[i], color=colors[i], label=lbl)
-        axes[2].plot(grid.delta_values, tmap[i], color=colors[i], label=lbl)
-    axes[1].axhline(0.5, color="0.5", ls="--", lw=0.8)
-    axes[1].set_xlabel("δ")
-    axes[1].set_ylabel("min damping ratio")
-    axes[1].set_title("(b) smallest damping ratio", fontsize=9)
-    axes[2].axhline(2.0, color="0.5", ls="--", lw=0.8)
-    axes[2].set_xlabel("δ")
-    axes[2].set_ylabel("time constant / nominal")
-    axes[2].set_title("(c) largest time constant ratio", fontsize=9)
-    axes[2].legend(fontsize=7)
-    fig.suptitle(f"Envelopes over β ∈ [{grid.beta_values.min():g}, {grid.beta_values.max():g}], "
-                 f"ζ={grid.zeta:g}, γ={grid.gamma:g}", fontsize=10)
-    fig.tight_layout()
-    return fig
-
-
-def plot_stability_region(*, zeta: float = PAPER_ZETA, beta: float = 0.0,
-                          gamma: float = PAPER_GAMMA, bandwidth_ratios=None, ax=None):
-    """Stable region in the (W, δ) plane from the Routh-Hurwitz bounds, with the paper's grid.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    from matplotlib.patches import Rectangle
-
-    ws = _grid_axis("bandwidth_ratios", bandwidth_ratios, (0.1, 6.0), 300)
-    fig, ax = _new_axes(ax)
-    bounds = [stability_bounds(zeta, w, beta, gamma) for w in ws]
-    # Where γ <= −1 − 2ζW no δ is stable: leave those W unshaded.
-    upper = np.array([b.delta_max if gamma > b.gamma_min else np.nan for b in bounds])
-    ax.fill_between(ws, -1.0, upper, where=np.isfinite(upper), color="tab:green", alpha=0.25,
-                    label="stable")
-    ax.plot(ws, upper, color="tab:green", label="δ max (Routh-Hurwitz)")
-    ax.axhline(-1.0, color="tab:red", label="δ = −1")
-    (d0, d1), (w0, w1) = PAPER_DELTA_RANGE, PAPER_BANDWIDTH_RATIO_RANGE
-    ax.add_patch(Rectangle((w0, d0), w1 - w0, d1 - d0, fill=False, ls="--", color="k",
-                           label="Figs. 5-6 range"))
-    top = np.nanmax(upper) if np.any(np.isfinite(upper)) else 1.0
-    ax.set_ylim(-1.5, min(float(top), 20.0) + 1.0)
-    ax.set_xlabel("W = ωr/ωn")
-    ax.set_ylabel("δ = (M − M̂)/M̂")
-    ax.set_title(f"Routh-Hurwitz stability region, ζ={zeta:g}, β={beta:g}, γ={gamma:g}",
-                 fontsize=9)
-    ax.legend(fontsize=7)
-    return fig

@@ -19,8 +19,8 @@ Setting (our choices where the paper gives nothing; all are parameters)
   z = 0), tool pointing along +x (the orientation of the named pose ``qn``), cruise speed
   0.25 m/s with 0.2 s constant accelerations / decelerations at the corners (1.25 m/s²), on
   the "run" IK branch (right arm, elbow up, no wrist flip; manipulability ≥ 0.083, |q5| ≥ 0.99
-  rad, joint rates ≤ 0.55 rad/s along the path); 0.5 s at rest on the first corner before the motion and 0.5 s after:
-  5.8 s in all (the paper's plots span 8 s; the rectangle's size and speed are not given).
+  rad, joint rates ≤ 0.55 rad/s along the path); 0.5 s at rest on the first corner before
+  the motion and 0.5 s after: 5.8 s in all (the paper's plots span 8 s; the rectangle's size and speed are not given).
 * **Gains**: :math:`K_p = \\omega_n^2`, :math:`K_v = 2\\zeta\\omega_n` on every joint with
   ωn = 20 rad/s, ζ = 1 (the paper gives none); desired-acceleration feed-forward in every
   scheme (eq. 15).
@@ -34,6 +34,13 @@ Setting (our choices where the paper gives nothing; all are parameters)
   (``PumaPerturbation(payload_mass=...)``); the controller does not know it.
 * **Ts = 2 ms**: the paper raises the sampling interval "for the disturbance observers only";
   the controller here has one period, so P-D *and* observer are sampled at 2 ms.
+
+Layout: the block scheme is
+:func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_scheme`, the path
+:func:`~drake_robctl.planners.rectangle.puma_rectangle`, the error summary
+:mod:`drake_robctl.analysis.rectangle_tracking`, the linear analysis of the sampled loop :mod:`drake_robctl.analysis.sampled_loop` (Drake's
+linearizations of the simulated plant and of the controller itself), the figures
+:mod:`drake_robctl.experiments.dob_figures`.
 
 Metrics
 -------
@@ -54,70 +61,54 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Linearize, VectorLogSink
 
-from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
-from drake_robctl.experiments.common import JOINT_LABELS, joint_figure, save_puma_animation
+from drake_robctl.analysis.rectangle_tracking import cartesian_errors, rectangle_error_metrics
+from drake_robctl.analysis.sampled_loop import (
+    max_stable_period,
+    rest_linearization,
+    sampled_loop_matrix,
+    spectral_radius,
+)
+from drake_robctl.experiments import dob_figures as figures
+from drake_robctl.experiments.common import save_puma_animation
 from drake_robctl.experiments.registry import (
     Claim,
     ClaimResult,
-    claim_metric,
-    Experiment,
     Parameter,
-    register,
+    claim_metric,
     register_claim,
 )
-from drake_robctl.experiments.schemes import BlockScheme, register_scheme
-from drake_robctl.kinematics import puma560 as kin
+from drake_robctl.experiments.skeleton import define_experiment
 from drake_robctl.planners.rectangle import (
     RECTANGLE_PLANES,
     RectanglePath,
-    rectangle_joint_trajectory,
-    rectangle_path,
+    RectangleTask,
+    puma_rectangle,
 )
-from drake_robctl.planners.sources import JointTrajectorySource
 from drake_robctl.planners.trajectory import JointTrajectory
-from drake_robctl.plants.puma560 import PumaPerturbation, make_puma560_plant
-from drake_robctl.plants.puma560_data import NAMED_POSES
-from drake_robctl.simulation import SimulationDivergedError, SimulationSettings, simulate
-from drake_robctl.validation import as_vector, check_positive
+from drake_robctl.plants.puma560 import PumaPerturbation
+from drake_robctl.schemes.puma_disturbance_observer import (
+    PD_OMEGA_N,
+    PD_ZETA,
+    BankRun,
+    puma_pd_observer_bank_scheme,
+    simulate_bank,
+    start_inertia_estimate,
+)
+from drake_robctl.schemes.scheme import Scheme
+from drake_robctl.validation import as_vector
 
 __all__ = [
-    "RECTANGLE_ORIENTATION",
-    "RECTANGLE_CONFIG",
     "RECTANGLE_METRICS",
     "RECTANGLE_EXPERIMENTS",
     "DEFAULT_DURATION",
-    "RectangleDiagram",
-    "default_rectangle",
-    "rectangle_trajectory",
-    "start_inertia_estimate",
-    "build_rectangle_diagram",
-    "simulate_rectangle",
-    "cartesian_errors",
-    "sampled_loop_matrix",
-    "sampled_loop_spectral_radius",
-    "max_stable_period",
-    "run_rectangle",
-    "build_fig7_scheme",
-    "build_fig8_gravity_scheme",
+    "RectangleStudy",
+    "rectangle_task",
+    "rectangle_study",
+    "rectangle_metrics",
 ]
 
-#: Constant flange orientation along the rectangle: that of the named pose ``qn`` (tool
-#: pointing along the base x axis, towards the plane of the rectangle).
-RECTANGLE_ORIENTATION = kin.fkine(NAMED_POSES["qn"])[:3, :3].copy()
-#: IK branch of the path: right arm, elbow up, no wrist flip (as ``qn``).
-RECTANGLE_CONFIG = "run"
-
 _N = 6
-#: Largest |state| entry (rad, rad/s, N·m) before a run is declared diverged.
-_STATE_BOUND = 1e4
-#: Wall-clock budget of one simulation (s).
-_WALL_TIMEOUT = 900.0
 
 RECTANGLE_METRICS = (
     "max_cartesian_error",
@@ -140,371 +131,28 @@ RECTANGLE_METRICS = (
     "max_stable_period",
 )
 
-
-# ----------------------------------------------------------------------------------------------
-# Path
-# ----------------------------------------------------------------------------------------------
-
-_PATH_DEFAULTS = dict(centre=(0.55, 0.0, -0.2), width=0.3, height=0.2, plane="yz", speed=0.25,
-                      ramp_time=0.2, start_hold=0.5, end_hold=0.5, path_rate=200.0)
-
-
-def _path_duration(width, height, speed, ramp_time, start_hold, end_hold, **_) -> float:
-    return start_hold + 2.0 * (width / speed + ramp_time) + 2.0 * (height / speed + ramp_time) \
-        + end_hold
-
-
+_TASK = RectangleTask()
 #: Full length of the default run (s): holds plus four sides.
-DEFAULT_DURATION = round(_path_duration(**_PATH_DEFAULTS), 9)
+DEFAULT_DURATION = round(_TASK.duration, 9)
 
 
-@functools.lru_cache(maxsize=8)
-def _cached_rectangle(centre, width, height, plane, speed, ramp_time, start_hold, end_hold,
-                      path_rate, config):
-    path = rectangle_path(centre, width, height, RECTANGLE_ORIENTATION, plane=plane, speed=speed,
-                          ramp_time=ramp_time, start_hold=start_hold, end_hold=end_hold,
-                          rate=path_rate)
-    return path, rectangle_joint_trajectory(path, config=config)
-
-
-def rectangle_trajectory(params: dict | None = None) -> tuple[RectanglePath, JointTrajectory]:
-    """The rectangle and its joint trajectory for the path entries of ``params``.
-
-    Missing entries take the defaults (see the module docstring).  The result is cached per
-    process (the inverse kinematics of a few thousand samples takes seconds).
-
-    Returns
-    -------
-    path : RectanglePath
-    joint : JointTrajectory
-        On the ``"run"`` branch, ``[0, path.duration]``.
-    """
-    p = dict(_PATH_DEFAULTS)
-    p.update({k: v for k, v in (params or {}).items() if k in _PATH_DEFAULTS})
-    centre = tuple(float(c) for c in as_vector("centre", p["centre"], 3))
-    return _cached_rectangle(centre, float(p["width"]), float(p["height"]), str(p["plane"]),
-                             float(p["speed"]), float(p["ramp_time"]), float(p["start_hold"]),
-                             float(p["end_hold"]), float(p["path_rate"]), RECTANGLE_CONFIG)
-
-
-def default_rectangle() -> tuple[RectanglePath, JointTrajectory]:
-    """:func:`rectangle_trajectory` with every default."""
-    return rectangle_trajectory(None)
-
-
-def start_inertia_estimate(q0, scale: float = 1.0) -> np.ndarray:
-    """Diagonal inertia estimate :math:`\\hat M = s\\,\\mathrm{diag}\\,M(q_0)` of the nominal model.
-
-    .. math::
-
-        \\hat M_{ii} = s\\,M_{ii}(q_0), \\qquad M = M_{links} + \\mathrm{diag}(J_m G^2)
-
-    Parameters
-    ----------
-    q0 : (6,) array_like
-        Configuration (the start of the path).
-    scale : float
-        Estimate error factor :math:`s` > 0 (1.2: inertia overestimated by 20 %).
-    """
-    q0 = as_vector("q0", q0, _N)
-    scale = check_positive("scale", scale)
-    model = make_puma560_plant()
-    context = model.CreateDefaultContext()
-    model.SetPositions(context, q0)
-    return scale * np.diag(model.CalcMassMatrix(context)).copy()
+def rectangle_task(params: dict) -> RectangleTask:
+    """The :class:`~drake_robctl.planners.rectangle.RectangleTask` of the path entries of ``params``."""
+    return RectangleTask(centre=tuple(float(c) for c in as_vector("centre", params["centre"], 3)),
+                         width=float(params["width"]), height=float(params["height"]),
+                         plane=str(params["plane"]), speed=float(params["speed"]),
+                         ramp_time=float(params["ramp_time"]),
+                         start_hold=float(params["start_hold"]),
+                         end_hold=float(params["end_hold"]), path_rate=float(params["path_rate"]))
 
 
 # ----------------------------------------------------------------------------------------------
-# Diagram (Fig. 7 for every joint)
-# ----------------------------------------------------------------------------------------------
-
-@dataclass
-class RectangleDiagram:
-    """Handles to the Puma rectangle diagram.
-
-    Attributes
-    ----------
-    diagram : Diagram
-    plant : MultibodyPlant
-        The simulated (continuous) Puma 560, possibly carrying a payload.
-    controller : DecentralizedDOBController
-    model : MultibodyPlant or None
-        The controller's nominal model used by the gravity feed-forward (None without it).
-    state_log, desired_state_log, actuation_log, disturbance_estimate_log : VectorLogSink
-    trajectory : JointTrajectory
-    inertia_estimate : (6,) ndarray
-    """
-
-    diagram: Diagram
-    plant: MultibodyPlant
-    controller: DecentralizedDOBController
-    model: MultibodyPlant | None
-    state_log: VectorLogSink
-    desired_state_log: VectorLogSink
-    actuation_log: VectorLogSink
-    disturbance_estimate_log: VectorLogSink
-    trajectory: JointTrajectory
-    inertia_estimate: np.ndarray
-
-
-def build_rectangle_diagram(trajectory: JointTrajectory, *, omega_r: float, period: float,
-                            omega_n: float = 20.0, zeta: float = 1.0, inertia_estimate=None,
-                            gravity_feedforward: bool = False, payload_mass: float = 0.0,
-                            viscous_friction: bool = True,
-                            log_period: float = 1e-3) -> RectangleDiagram:
-    """Puma 560 driven by a bank of discrete P-D controllers with disturbance observers (Fig. 7).
-
-    Blocks, in the order of Fig. 7: ``rectangle_trajectory`` (desired :math:`q_d, \\dot q_d,
-    \\ddot q_d`) → [``gravity_feedforward`` :math:`\\hat\\tau_d = g(q_d)`] →
-    ``pd_observer_bank`` (or ``pd_controller_bank`` when ``omega_r`` = 0) → ``puma560``, whose
-    state is fed back.  Per joint, at :math:`t_k = kT_s` (eqs. 14-17):
-
-    .. math::
-
-        a_k = \\omega_n^2 (q_{d,k} - q_k) + 2\\zeta\\omega_n(\\dot q_{d,k} - \\dot q_k) + \\ddot q_{d,k},
-        \\quad r_k = v_k - \\dot q_k,\\quad v_{k+1} = v_k + T_s a_k,\\\\
-        \\tau_m(t) = \\hat M (a_k + \\omega_r r_k) + \\hat\\tau_{d,k}, \\quad t \\in [t_k, t_{k+1}).
-
-    Parameters
-    ----------
-    trajectory : JointTrajectory
-        Desired joint trajectory (6 joints).
-    omega_r : float
-        Observer gain :math:`K_r` (1/s), >= 0; 0 gives P-D alone.
-    period : float
-        Sample period :math:`T_s` (s), > 0.
-    omega_n, zeta : float
-        P-D design, the same on every joint, > 0.
-    inertia_estimate : (6,) array_like, optional
-        :math:`\\hat M`; default :func:`start_inertia_estimate` at ``trajectory.q[0]``.
-    gravity_feedforward : bool
-        Add the exact gravity torque of the nominal model along :math:`q_d`.
-    payload_mass : float
-        Point mass at the flange of the simulated plant (kg), >= 0 (unknown to the controller).
-    viscous_friction : bool
-        Corke's viscous joint friction in the simulated plant.
-    log_period : float
-        Sampling period of the loggers (s), > 0.
-
-    Raises
-    ------
-    ValueError
-        Naming the parameter, if a value is out of range.
-    """
-    if not isinstance(trajectory, JointTrajectory) or trajectory.n != _N:
-        raise ValueError("trajectory must be a JointTrajectory of the 6 Puma joints")
-    omega_r = check_positive("omega_r", omega_r, allow_zero=True)
-    period = check_positive("period", period)
-    omega_n = check_positive("omega_n", omega_n)
-    zeta = check_positive("zeta", zeta)
-    payload_mass = check_positive("payload_mass", payload_mass, allow_zero=True)
-    log_period = check_positive("log_period", log_period)
-    m_hat = (start_inertia_estimate(trajectory.q[0]) if inertia_estimate is None
-             else as_vector("inertia_estimate", inertia_estimate, _N))
-
-    builder = DiagramBuilder()
-    source = builder.AddNamedSystem("rectangle_trajectory", JointTrajectorySource(trajectory))
-    model = None
-    feedforward = None
-    if gravity_feedforward:
-        model = make_puma560_plant()
-        feedforward = builder.AddNamedSystem("gravity_feedforward", InverseDynamics(
-            model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-    controller = builder.AddNamedSystem(
-        "pd_observer_bank" if omega_r > 0.0 else "pd_controller_bank",
-        DecentralizedDOBController(_N, omega_n ** 2, 2.0 * zeta * omega_n, omega_r, m_hat, period,
-                                   torque_estimate=gravity_feedforward))
-    perturbation = PumaPerturbation(payload_mass=payload_mass) if payload_mass > 0.0 else None
-    plant = builder.AddNamedSystem("puma560", make_puma560_plant(
-        0.0, viscous_friction=viscous_friction, perturbation=perturbation))
-
-    builder.Connect(source.get_output_port_desired_state(),
-                    controller.get_input_port_desired_state())
-    builder.Connect(source.get_output_port_desired_acceleration(),
-                    controller.get_input_port_desired_acceleration())
-    if feedforward is not None:
-        builder.Connect(source.get_output_port_desired_state(),
-                        feedforward.get_input_port_estimated_state())
-        builder.Connect(feedforward.get_output_port_generalized_force(),
-                        controller.get_input_port_torque_feedforward())
-    builder.Connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
-    builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
-
-    state_log = builder.AddNamedSystem("state_log", VectorLogSink(2 * _N, log_period))
-    builder.Connect(plant.get_state_output_port(), state_log.get_input_port())
-    desired_log = builder.AddNamedSystem("desired_state_log", VectorLogSink(2 * _N, log_period))
-    builder.Connect(source.get_output_port_desired_state(), desired_log.get_input_port())
-    actuation_log = builder.AddNamedSystem("actuation_log", VectorLogSink(_N, log_period))
-    builder.Connect(controller.get_output_port_actuation(), actuation_log.get_input_port())
-    estimate_log = builder.AddNamedSystem("disturbance_estimate_log",
-                                          VectorLogSink(_N, log_period))
-    builder.Connect(controller.get_output_port_disturbance_estimate(),
-                    estimate_log.get_input_port())
-    diagram = builder.Build()
-    diagram.set_name("puma_rectangle_" + ("pd_observer" if omega_r > 0.0 else "pd")
-                     + ("_gravity" if gravity_feedforward else ""))
-    return RectangleDiagram(diagram, plant, controller, model, state_log, desired_log,
-                            actuation_log, estimate_log, trajectory, m_hat)
-
-
-def simulate_rectangle(system: RectangleDiagram, duration: float, *,
-                       accuracy: float = 1e-8) -> dict:
-    """Simulate from rest on the trajectory's first point and return the logs.
-
-    The plant starts at :math:`q_d(0)`, :math:`\\dot q = 0`; the controller's model velocity
-    and held torque start at 0.  A diverging run is stopped (:func:`simulate` guards) and
-    reported, with its logs up to the divergence.
-
-    Returns
-    -------
-    dict
-        ``t``, ``q``, ``qdot``, ``q_desired``, ``torque``, ``disturbance_estimate`` arrays
-        (samples in rows), ``diverged`` (bool), ``divergence_time`` (s, nan if not) and
-        ``divergence_reason`` (str).
-    """
-    duration = check_positive("duration", duration)
-    accuracy = check_positive("accuracy", accuracy)
-    context = system.diagram.CreateDefaultContext()
-    system.plant.SetPositions(system.plant.GetMyMutableContextFromRoot(context),
-                              system.trajectory.q[0])
-    period = system.controller.period
-    # Guards: an unstable sampled loop grows by a factor ~|pole| per period, and an
-    # error-controlled integrator then crawls; checking every 5 ms against a bound far above
-    # any sane state (|q̇| ~ 10 rad/s, |τ| ~ 10² N·m) stops it while the steps are still cheap.
-    settings = SimulationSettings(integrator="runge_kutta3", accuracy=accuracy, max_step=period,
-                                  state_bound=_STATE_BOUND,
-                                  chunks=max(1, int(np.ceil(duration / 0.005))),
-                                  wall_timeout=_WALL_TIMEOUT)
-    diverged, when, reason = False, float("nan"), ""
-    try:
-        simulate(system.diagram, duration, context=context, settings=settings)
-    except SimulationDivergedError as err:
-        diverged, when, reason = True, err.time, err.reason
-    # ``context`` keeps its simulator alive (pydrake keep-alive), so the logs are readable.
-    state = system.state_log.FindLog(context)
-    t = state.sample_times().copy()
-    x = state.data().T.copy()
-    n = t.size
-
-    def data(sink):
-        return sink.FindLog(context).data().T[:n].copy()
-
-    return {
-        "t": t, "q": x[:, :_N], "qdot": x[:, _N:],
-        "q_desired": data(system.desired_state_log)[:, :_N],
-        "torque": data(system.actuation_log),
-        "disturbance_estimate": data(system.disturbance_estimate_log),
-        "diverged": diverged, "divergence_time": when, "divergence_reason": reason,
-    }
-
-
-def cartesian_errors(path: RectanglePath, t, q) -> tuple[np.ndarray, np.ndarray]:
-    """Flange position and its error against the rectangle, :math:`e = p(q) - p_d(t)`.
-
-    Returns
-    -------
-    p, e : (N, 3) ndarrays (m), base-frame x, y, z.
-    """
-    p = kin.fkine_many(np.asarray(q))[:, :3, 3]
-    return p, p - path.position(np.asarray(t))
-
-
-# ----------------------------------------------------------------------------------------------
-# Linear analysis of the sampled loop
-# ----------------------------------------------------------------------------------------------
-
-@functools.lru_cache(maxsize=16)
-def _plant_linearization(q0: tuple, payload_mass: float, viscous_friction: bool):
-    plant = make_puma560_plant(
-        0.0, viscous_friction=viscous_friction,
-        perturbation=PumaPerturbation(payload_mass=payload_mass) if payload_mass > 0 else None)
-    context = plant.CreateDefaultContext()
-    plant.SetPositions(context, np.array(q0))
-    plant.get_actuation_input_port().FixValue(context, -plant.CalcGravityGeneralizedForces(context))
-    lin = Linearize(plant, context, plant.get_actuation_input_port().get_index(),
-                    plant.get_state_output_port().get_index())
-    return lin.A().copy(), lin.B().copy()
-
-
-def sampled_loop_matrix(q0, *, omega_n: float, zeta: float, omega_r: float, inertia_estimate,
-                        period: float, payload_mass: float = 0.0,
-                        viscous_friction: bool = True) -> np.ndarray:
-    """One-period transition matrix of the sampled closed loop linearized at rest at ``q0``.
-
-    The continuous plant linearized about the gravity-balanced rest state,
-    :math:`\\dot x = A x + B\\tau`, is discretized exactly for a torque held over
-    :math:`T_s` (:math:`A_d = e^{AT_s}`, :math:`B_d = \\int_0^{T_s} e^{As}B\\,ds`), and closed
-    with the controller's recursion (the desired motion is a constant, the constant observer
-    estimate balancing gravity drops out of the deviations):
-
-    .. math::
-
-        a_k = -K_p q_k - K_v \\dot q_k,\\quad
-        \\tau_k = \\hat M(a_k + K_r(v_k - \\dot q_k)),\\quad
-        x_{k+1} = A_d x_k + B_d\\tau_k,\\quad v_{k+1} = v_k + T_s a_k .
-
-    Returns
-    -------
-    (18, 18) ndarray
-        Acting on :math:`[q; \\dot q; v]`; (12, 12) on :math:`[q; \\dot q]` when
-        ``omega_r`` = 0 (P-D alone: :math:`v` does not act).
-    """
-    A, B = _plant_linearization(tuple(float(x) for x in as_vector("q0", q0, _N)),
-                                float(payload_mass), bool(viscous_friction))
-    period = check_positive("period", period)
-    m_hat = as_vector("inertia_estimate", inertia_estimate, _N)
-    n = _N
-    E = scipy.linalg.expm(np.block([[A, B], [np.zeros((n, 3 * n))]]) * period)
-    Ad, Bd = E[:2 * n, :2 * n], E[:2 * n, 2 * n:]
-    I, Z = np.eye(n), np.zeros((n, n))
-    Ka = np.hstack([-omega_n ** 2 * I, -2.0 * zeta * omega_n * I, Z])       # a = Ka z
-    Kt = np.diag(m_hat) @ (Ka + omega_r * np.hstack([Z, -I, I]))            # τ = Kt z
-    top = np.hstack([Ad, np.zeros((2 * n, n))]) + Bd @ Kt
-    if omega_r == 0.0:
-        # P-D alone: the model velocity v does not act on the torque (its eigenvalues 1
-        # would only say that the unused integrator drifts), so the loop is [q; q̇].
-        return top[:, :2 * n]
-    bottom = np.hstack([Z, Z, I]) + period * Ka
-    return np.vstack([top, bottom])
-
-
-def sampled_loop_spectral_radius(q0, **kwargs) -> float:
-    """Spectral radius of :func:`sampled_loop_matrix` (< 1: the linearized loop is stable)."""
-    return float(np.abs(np.linalg.eigvals(sampled_loop_matrix(q0, **kwargs))).max())
-
-
-def max_stable_period(q0, *, low: float = 1e-5, high: float = 2e-2, **kwargs) -> float:
-    """Largest sample period for which the linearized sampled loop is stable.
-
-    Scans 120 log-spaced periods in [``low``, ``high``] for the first unstable one
-    (spectral radius >= 1) and bisects to 0.1 % between it and the last stable one.  Returns
-    ``high`` if every period is stable and ``nan`` if even ``low`` is unstable.  Other keyword
-    arguments as :func:`sampled_loop_matrix` (without ``period``).
-    """
-    def rho(ts):
-        return sampled_loop_spectral_radius(q0, period=ts, **kwargs)
-
-    grid = np.geomspace(low, high, 120)
-    stable = [rho(ts) < 1.0 for ts in grid]
-    if not stable[0]:
-        return float("nan")
-    if all(stable):
-        return float(high)
-    k = stable.index(False)
-    a, b = grid[k - 1], grid[k]
-    while b - a > 1e-3 * a:
-        mid = 0.5 * (a + b)
-        a, b = (mid, b) if rho(mid) < 1.0 else (a, mid)
-    return float(a)
-
-
-# ----------------------------------------------------------------------------------------------
-# The experiments
+# The study
 # ----------------------------------------------------------------------------------------------
 
 def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
                 inertia_estimate_scale=1.0, payload_mass=0.0) -> tuple[Parameter, ...]:
-    d = _PATH_DEFAULTS
+    d = _TASK
     return (
         Parameter("duration", DEFAULT_DURATION, "s",
                   "simulated time (the default covers holds and the whole rectangle)", low=1e-3),
@@ -519,42 +167,38 @@ def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
         Parameter("payload_mass", float(payload_mass), "kg",
                   "point mass at the flange of the simulated robot (unknown to the controller)",
                   low=0.0, high=50.0),
-        Parameter("omega_n", 20.0, "rad/s", "P-D natural frequency, every joint (Kp = ωn²)",
+        Parameter("omega_n", PD_OMEGA_N, "rad/s", "P-D natural frequency, every joint (Kp = ωn²)",
                   low=1e-2),
-        Parameter("zeta", 1.0, "", "P-D damping factor, every joint (Kv = 2ζωn)", low=1e-3),
+        Parameter("zeta", PD_ZETA, "", "P-D damping factor, every joint (Kv = 2ζωn)", low=1e-3),
         Parameter("viscous_friction", True, "", "viscous joint friction BG² in the simulated robot"),
-        Parameter("centre", tuple(d["centre"]), "m", "rectangle centre (base frame x, y, z)"),
-        Parameter("width", d["width"], "m", "first side length (along the plane's first axis)",
+        Parameter("centre", tuple(d.centre), "m", "rectangle centre (base frame x, y, z)"),
+        Parameter("width", d.width, "m", "first side length (along the plane's first axis)",
                   low=1e-3),
-        Parameter("height", d["height"], "m", "second side length", low=1e-3),
-        Parameter("plane", d["plane"], "", "plane of the rectangle (yz: vertical, facing the "
+        Parameter("height", d.height, "m", "second side length", low=1e-3),
+        Parameter("plane", d.plane, "", "plane of the rectangle (yz: vertical, facing the "
                   "robot; xy: horizontal; xz: vertical through the base)",
                   choices=tuple(RECTANGLE_PLANES)),
-        Parameter("speed", d["speed"], "m/s", "cruise speed along the sides", low=1e-3),
-        Parameter("ramp_time", d["ramp_time"], "s",
+        Parameter("speed", d.speed, "m/s", "cruise speed along the sides", low=1e-3),
+        Parameter("ramp_time", d.ramp_time, "s",
                   "constant acceleration/deceleration time at each corner", low=1e-3),
-        Parameter("start_hold", d["start_hold"], "s", "rest on the first corner before moving",
+        Parameter("start_hold", d.start_hold, "s", "rest on the first corner before moving",
                   low=0.0),
-        Parameter("end_hold", d["end_hold"], "s", "rest after the last side", low=0.0),
-        Parameter("path_rate", d["path_rate"], "Hz", "IK sampling rate of the path (quintic "
+        Parameter("end_hold", d.end_hold, "s", "rest after the last side", low=0.0),
+        Parameter("path_rate", d.path_rate, "Hz", "IK sampling rate of the path (quintic "
                   "Hermite interpolation between samples)", low=10.0, high=5000.0),
         Parameter("accuracy", 1e-8, "", "integrator target accuracy (RK3, steps <= Ts)",
                   low=1e-14, high=1e-2),
     )
 
 
-def _controller_kwargs(params: dict, q0) -> dict:
-    return dict(omega_r=params["omega_r"], period=params["period"], omega_n=params["omega_n"],
-                zeta=params["zeta"],
-                inertia_estimate=start_inertia_estimate(q0, params["inertia_estimate_scale"]),
-                gravity_feedforward=params["gravity_feedforward"],
-                payload_mass=params["payload_mass"],
-                viscous_friction=params["viscous_friction"])
-
-
-def _run_once(params: dict, trajectory: JointTrajectory) -> dict:
-    system = build_rectangle_diagram(trajectory, **_controller_kwargs(params, trajectory.q[0]))
-    return simulate_rectangle(system, params["duration"], accuracy=params["accuracy"])
+def _scheme(params: dict, trajectory: JointTrajectory) -> Scheme:
+    q0 = trajectory.q[0]
+    return puma_pd_observer_bank_scheme(
+        trajectory, omega_r=params["omega_r"], period=params["period"],
+        omega_n=params["omega_n"], zeta=params["zeta"],
+        inertia_estimate=start_inertia_estimate(q0, params["inertia_estimate_scale"]),
+        gravity_feedforward=params["gravity_feedforward"], payload_mass=params["payload_mass"],
+        viscous_friction=params["viscous_friction"])
 
 
 _PD_KEYS = ("duration", "period", "inertia_estimate_scale", "payload_mass", "omega_n", "zeta",
@@ -566,10 +210,12 @@ _PD_KEYS = ("duration", "period", "inertia_estimate_scale", "payload_mass", "ome
 def _pd_reference_cached(key: tuple) -> dict:
     params = dict(key)
     params.update(omega_r=0.0, gravity_feedforward=False)
-    path, trajectory = rectangle_trajectory(params)
-    run = _run_once(params, trajectory)
-    _, e = cartesian_errors(path, run["t"], run["q"])
-    return {"t": run["t"], "error": e, "diverged": run["diverged"]}
+    path, trajectory = puma_rectangle(rectangle_task(params))
+    run = simulate_bank(_scheme(params, trajectory), params["duration"],
+                        accuracy=params["accuracy"])
+    t = run.logs.time("state")
+    _, e = cartesian_errors(path, t, run.logs["state"][:, :_N])
+    return {"t": t, "error": e, "diverged": run.diverged}
 
 
 def _pd_reference(params: dict) -> dict:
@@ -581,85 +227,131 @@ def _is_pd_alone(params: dict) -> bool:
     return params["omega_r"] == 0.0 and not params["gravity_feedforward"]
 
 
-def _windows(t, path: RectanglePath):
-    """Masks: motion phase (t >= start_hold), near a corner (±ramp_time), cruise speed."""
-    motion = t >= path.start_hold
-    corners = np.zeros(t.shape, bool)
-    for tc in path.corner_times:
-        corners |= np.abs(t - tc) <= path.ramp_time
-    cruise = np.zeros(t.shape, bool)
-    for t0, side in zip(path.side_start_times, path.sides):
-        cruise |= (t > t0 + path.ramp_time) & (t < t0 + side.duration - path.ramp_time)
-    return motion, corners & motion, cruise
+@dataclass(frozen=True)
+class RectangleStudy:
+    """One rectangle run and its P-D-alone reference.
+
+    Attributes
+    ----------
+    path : RectanglePath
+    trajectory : JointTrajectory
+    scheme : Scheme
+        The simulated scheme (Fig. 7 or 8).
+    run : BankRun
+        Its logs and divergence.
+    t, q, qdot, q_desired, torque, disturbance_estimate : ndarray
+        The logged signals on the state's sample times (samples in rows).
+    position, error : (N, 3) ndarray
+        Flange position and its error against the rectangle (m).
+    reference : dict
+        P-D alone with the same parameters: ``t``, ``error``, ``diverged``.
+    """
+
+    path: RectanglePath
+    trajectory: JointTrajectory
+    scheme: Scheme
+    run: BankRun
+    t: np.ndarray
+    q: np.ndarray
+    qdot: np.ndarray
+    q_desired: np.ndarray
+    torque: np.ndarray
+    disturbance_estimate: np.ndarray
+    position: np.ndarray
+    error: np.ndarray
+    reference: dict
+
+    @property
+    def diverged(self) -> bool:
+        return self.run.diverged
 
 
-def _masked_max(x, mask):
-    return float(x[mask].max()) if np.any(mask) else float("nan")
+def rectangle_study(params: dict) -> RectangleStudy:
+    """Simulate the scheme of ``params`` along its rectangle, and P-D alone with the rest equal.
 
-
-def _error_metrics(path: RectanglePath, t, e, diverged: bool) -> dict:
-    norm = np.linalg.norm(e, axis=1)
-    motion, corners, cruise = _windows(t, path)
-    if diverged:  # the error is unbounded: no finite summary
-        inf = float("inf")
-        return {k: inf for k in ("max_cartesian_error", "rms_cartesian_error", "max_error_x",
-                                 "max_error_y", "max_error_z", "max_cartesian_error_motion",
-                                 "rms_cartesian_error_motion", "max_error_at_corners",
-                                 "max_error_cruise", "start_transient_error",
-                                 "final_cartesian_error")}
-    return {
-        "max_cartesian_error": float(norm.max()),
-        "rms_cartesian_error": float(np.sqrt(np.mean(norm ** 2))),
-        "max_error_x": float(np.abs(e[:, 0]).max()),
-        "max_error_y": float(np.abs(e[:, 1]).max()),
-        "max_error_z": float(np.abs(e[:, 2]).max()),
-        "max_cartesian_error_motion": _masked_max(norm, motion),
-        "rms_cartesian_error_motion": (float(np.sqrt(np.mean(norm[motion] ** 2)))
-                                       if motion.any() else float("nan")),
-        "max_error_at_corners": _masked_max(norm, corners),
-        "max_error_cruise": _masked_max(norm, cruise),
-        "start_transient_error": _masked_max(norm, t < path.start_hold),
-        "final_cartesian_error": float(norm[-1]),
-    }
-
-
-def run_rectangle(params: dict, ctx) -> dict:
-    """Run one rectangle experiment (any of :data:`RECTANGLE_EXPERIMENTS`) into ``ctx``."""
-    path, trajectory = rectangle_trajectory(params)
-    run = _run_once(params, trajectory)
-    t = run["t"]
-    p, e = cartesian_errors(path, t, run["q"])
-    metrics = _error_metrics(path, t, e, run["diverged"])
+    The robot starts at rest on the first corner; a diverging run is stopped and reported
+    with its logs up to the divergence.
+    """
+    path, trajectory = puma_rectangle(rectangle_task(params))
+    scheme = _scheme(params, trajectory)
+    run = simulate_bank(scheme, params["duration"], accuracy=params["accuracy"])
+    logs = run.logs
+    t = logs.time("state")
+    n = t.size
+    x = logs["state"]
+    p, e = cartesian_errors(path, t, x[:, :_N])
     if _is_pd_alone(params):
-        ref = {"t": t, "error": e, "diverged": run["diverged"]}
+        reference = {"t": t, "error": e, "diverged": run.diverged}
     else:
-        ref = _pd_reference(params)
+        reference = _pd_reference(params)
+    return RectangleStudy(path, trajectory, scheme, run, t, x[:, :_N], x[:, _N:],
+                          logs["desired_state"][:n, :_N], logs["actuation"][:n],
+                          logs["disturbance_estimate"][:n], p, e, reference)
+
+
+# ----------------------------------------------------------------------------------------------
+# Metrics
+# ----------------------------------------------------------------------------------------------
+
+def _sampled_loop_metrics(study: RectangleStudy) -> dict:
+    """Spectral radius of the sampled loop linearized at rest on the first corner, and the
+    largest period for which it is stable (the same bank resampled)."""
+    q0 = study.trajectory.q[0]
+    plant = rest_linearization(study.scheme.plant, q0)
+    bank = study.scheme.blocks["controller"]
+    x0 = np.concatenate([q0, np.zeros(_N)])
+
+    def rho(controller) -> float:
+        return spectral_radius(sampled_loop_matrix(
+            plant, controller, operating_inputs={"estimated_state": x0, "desired_state": x0}))
+
+    return {"sampled_loop_spectral_radius": rho(bank),
+            "max_stable_period": max_stable_period(lambda ts: rho(bank.with_period(ts)))}
+
+
+def rectangle_metrics(study: RectangleStudy, params: dict) -> dict:
+    """Metrics of a rectangle experiment (see the module docstring)."""
+    metrics = rectangle_error_metrics(study.path, study.t, study.error, study.diverged)
+    ref = study.reference
     ref_max = (float("inf") if ref["diverged"]
                else float(np.linalg.norm(ref["error"], axis=1).max()))
     metrics["pd_max_cartesian_error"] = ref_max
-    metrics["error_ratio_to_pd"] = (1.0 if _is_pd_alone(params) and not run["diverged"]
+    metrics["error_ratio_to_pd"] = (1.0 if _is_pd_alone(params) and not study.diverged
                                     else metrics["max_cartesian_error"] / ref_max)
-    metrics["max_torque"] = (float("inf") if run["diverged"] else
-                             float(np.abs(run["torque"]).max()) if t.size else float("nan"))
-    metrics["diverged"] = float(run["diverged"])
-    metrics["divergence_time"] = run["divergence_time"]
-    loop = dict(omega_n=params["omega_n"], zeta=params["zeta"], omega_r=params["omega_r"],
-                inertia_estimate=start_inertia_estimate(trajectory.q[0],
-                                                        params["inertia_estimate_scale"]),
-                payload_mass=params["payload_mass"], viscous_friction=params["viscous_friction"])
-    metrics["sampled_loop_spectral_radius"] = sampled_loop_spectral_radius(
-        trajectory.q[0], period=params["period"], **loop)
-    metrics["max_stable_period"] = max_stable_period(trajectory.q[0], **loop)
-
-    ctx.save_signals("rectangle_run", t=t, q=run["q"], qdot=run["qdot"],
-                     q_desired=run["q_desired"], position=p, position_desired=p - e, error=e,
-                     torque=run["torque"], disturbance_estimate=run["disturbance_estimate"],
-                     pd_t=ref["t"], pd_error=ref["error"])
-    if ctx.plots:
-        _plots(ctx, params, path, run, e, ref)
-    if ctx.animate and t.size > 1:
-        _animate(ctx, params, path, t, run["q"])
+    metrics["max_torque"] = (float("inf") if study.diverged else
+                             float(np.abs(study.torque).max()) if study.t.size else float("nan"))
+    metrics["diverged"] = float(study.diverged)
+    metrics["divergence_time"] = study.run.divergence_time
+    metrics.update(_sampled_loop_metrics(study))
     return metrics
+
+
+def _record(study: RectangleStudy, params: dict, ctx) -> None:
+    ctx.save_signals("rectangle_run", t=study.t, q=study.q, qdot=study.qdot,
+                     q_desired=study.q_desired, position=study.position,
+                     position_desired=study.position - study.error, error=study.error,
+                     torque=study.torque, disturbance_estimate=study.disturbance_estimate,
+                     pd_t=study.reference["t"], pd_error=study.reference["error"])
+    if ctx.animate and study.t.size > 1:
+        _animate(ctx, params, study.path, study.t, study.q)
+
+
+def _animate(ctx, params, path, t, q) -> None:
+    from pydrake.geometry import Rgba
+
+    corners = np.ascontiguousarray(path.corners.T)
+
+    def setup(meshcat):
+        meshcat.SetLine("/rectangle_path", corners, 2.0, Rgba(0.9, 0.1, 0.1, 1.0))
+
+    perturbation = (PumaPerturbation(payload_mass=params["payload_mass"])
+                    if params["payload_mass"] > 0.0 else None)
+    save_puma_animation(ctx, t, q, perturbation=perturbation, setup=setup)
+
+
+def _figures(study: RectangleStudy, params: dict, ctx) -> None:
+    figures.rectangle_figures(study, params, ctx, label=_label(params),
+                              pd_alone=_is_pd_alone(params))
 
 
 def _label(params: dict) -> str:
@@ -679,93 +371,9 @@ def _label(params: dict) -> str:
     return s
 
 
-def _plots(ctx, params, path, run, e, ref) -> None:
-    import matplotlib.pyplot as plt
-
-    t = run["t"]
-    label = _label(params)
-    pd_alone = _is_pd_alone(params)
-    scale = 1.0 if pd_alone else 100.0
-    diverged = run["diverged"]
-    if diverged:
-        scale = 1.0
-    fig, axes = plt.subplots(3, 1, figsize=(8.0, 7.5), sharex=True)
-    for j, (ax, name) in enumerate(zip(axes, "xyz")):
-        if not pd_alone:
-            ax.plot(ref["t"], ref["error"][:, j], ":", color="0.35", lw=1.2,
-                    label="P-D alone (×1)")
-        ax.plot(t, scale * e[:, j], "-", color="tab:blue", lw=1.2,
-                label=f"{label} (×{scale:g})")
-        for tc in path.corner_times:
-            ax.axvline(tc, color="0.85", lw=0.8, zorder=0)
-        ax.set_ylabel(f"{name} error (m)")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8, loc="best")
-    axes[-1].set_xlabel("time (s)")
-    title = "Position errors in the x-y-z frame of the work space (Figs. 8-9 style)"
-    if diverged:
-        title += f"\nDIVERGED at t = {run['divergence_time']:.3f} s"
-    axes[0].set_title(title, fontsize=9)
-    fig.tight_layout()
-    ctx.save_figure(fig, "cartesian_errors",
-                    f"Flange position error p(q) − p_d(t) in the base frame: {label}"
-                    + ("" if pd_alone or diverged else " ×100") +
-                    "; P-D alone with the same parameters ×1 (dotted), as the paper's Figs. 8-9. "
-                    "Grey lines: corners (end effector at rest).")
-
-    fig = joint_figure(t, [run["q_desired"] - run["q"]], ylabel="q_d − q (rad)",
-                       title=f"Joint errors: {label}")
-    ctx.save_figure(fig, "joint_errors", f"Joint position errors, {label}.")
-
-    fig, axes = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for j in range(_N):
-        axes[0].plot(t, run["torque"][:, j], color=colors[j], lw=1.0, label=JOINT_LABELS[j])
-        axes[1].plot(t, run["disturbance_estimate"][:, j], color=colors[j], lw=1.0)
-    axes[0].set_ylabel("motor torque τ_m (N·m)")
-    axes[1].set_ylabel("observer estimate M̂Kr r (N·m)")
-    axes[1].set_xlabel("time (s)")
-    axes[0].legend(ncol=6, fontsize=8)
-    axes[0].set_title(f"Torques: {label}", fontsize=9)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    ctx.save_figure(fig, "torques", "Held motor torques and observer disturbance estimates "
-                                    "(zero without observer).")
-
-    fig, axes = plt.subplots(1, 2, figsize=(10.0, 3.8))
-    tt = np.linspace(0.0, path.duration, 1200)
-    pp = path.position(tt)
-    u, w = (int(np.flatnonzero(np.asarray(a))[0]) for a in RECTANGLE_PLANES[params["plane"]])
-    axes[0].plot(pp[:, u], pp[:, w], "k-", lw=1.0)
-    axes[0].plot(*path.corners[0, [u, w]], "o", color="tab:red", label="start corner")
-    axes[0].set_xlabel(f"{'xyz'[u]} (m)")
-    axes[0].set_ylabel(f"{'xyz'[w]} (m)")
-    axes[0].set_aspect("equal")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(f"Rectangle {params['width']:g} m × {params['height']:g} m in the "
-                      f"{params['plane']} plane", fontsize=9)
-    axes[1].plot(tt, np.linalg.norm(path.velocity(tt), axis=1), "k-")
-    axes[1].set_xlabel("time (s)")
-    axes[1].set_ylabel("desired speed (m/s)")
-    axes[1].set_title(f"{params['speed']:g} m/s, {params['ramp_time']:g} s ramps", fontsize=9)
-    axes[1].grid(alpha=0.3)
-    fig.tight_layout()
-    ctx.save_figure(fig, "rectangle_path", "The desired path and its speed profile.")
-
-
-def _animate(ctx, params, path, t, q) -> None:
-    from pydrake.geometry import Rgba
-
-    corners = np.ascontiguousarray(path.corners.T)
-
-    def setup(meshcat):
-        meshcat.SetLine("/rectangle_path", corners, 2.0, Rgba(0.9, 0.1, 0.1, 1.0))
-
-    perturbation = (PumaPerturbation(payload_mass=params["payload_mass"])
-                    if params["payload_mass"] > 0.0 else None)
-    save_puma_animation(ctx, t, q, perturbation=perturbation, setup=setup)
-
+# ----------------------------------------------------------------------------------------------
+# The experiments
+# ----------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
 class _Spec:
@@ -809,7 +417,7 @@ _DESCRIPTION = (
     "divergence, and the linearized sampled loop's spectral radius and stability limit on Ts.")
 
 for _spec in _SPECS:
-    register(Experiment(
+    define_experiment(
         id=_spec.id,
         title=_spec.title,
         source="003 Figs. 7-9",
@@ -818,10 +426,13 @@ for _spec in _SPECS:
                                gravity_feedforward=_spec.gravity_feedforward,
                                inertia_estimate_scale=_spec.inertia_estimate_scale,
                                payload_mass=_spec.payload_mass),
-        run=run_rectangle,
+        study=rectangle_study,
+        measure=rectangle_metrics,
+        figures=_figures,
+        record=_record,
         metrics=RECTANGLE_METRICS,
         tags=("003", "puma", "rectangle"),
-    ))
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -996,41 +607,4 @@ register_claim(Claim(
     paper_value="fairly robust up to 10 kg",
     experiments=(_OBS, "dob-rect-dob-load-10kg"),
     evaluate=_claim_load,
-))
-
-
-# ----------------------------------------------------------------------------------------------
-# Block schemes
-# ----------------------------------------------------------------------------------------------
-
-def _scheme(**overrides) -> Diagram:
-    defaults = {p.name: p.default for p in _parameters()}
-    defaults.update(overrides)
-    _, trajectory = rectangle_trajectory(defaults)
-    return build_rectangle_diagram(trajectory, **_controller_kwargs(defaults,
-                                                                    trajectory.q[0])).diagram
-
-
-def build_fig7_scheme() -> Diagram:
-    """The ``dob-rect-dob-1000-1ms`` diagram (Fig. 7 for every joint), default parameters."""
-    return _scheme(omega_r=1000.0)
-
-
-def build_fig8_gravity_scheme() -> Diagram:
-    """The ``dob-rect-pd-gravity`` diagram (P-D + exact gravity feed-forward), defaults."""
-    return _scheme(gravity_feedforward=True)
-
-
-register_scheme(BlockScheme(
-    name="dob_fig7_puma_pd_observer",
-    figure="003 Fig. 7",
-    title="Puma rectangle: bank of discrete P-D controllers with disturbance observers "
-          "(numerical-integrator models), ωr = 1000 1/s, Ts = 1 ms, on the continuous robot",
-    build=build_fig7_scheme,
-))
-register_scheme(BlockScheme(
-    name="dob_fig8_puma_pd_gravity",
-    figure="003 Fig. 8 (broken lines)",
-    title="Puma rectangle: discrete P-D controllers with exact gravity feed-forward τ̂_d = g(q_d)",
-    build=build_fig8_gravity_scheme,
 ))

@@ -8,10 +8,11 @@
   (a rest-to-rest move, then a step load torque): the tracking response is unchanged by the
   observer (eq. 3) and the load is rejected with zero steady-state error only with it (eq. 4).
 
-Block schemes: ``dob_fig3_siso_pd_observer`` (Figs. 1-3 as built: P-D main loop, integrator
-model observer driven by the basic control variable, velocity as the intermediate variable)
-and ``dob_fig3_siso_pd_alone`` (the same servo with the observer removed, the reference of
-eq. 7).
+Block scheme: :func:`~drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_scheme`
+(Figs. 1-3 as built: P-D main loop, integrator model observer driven by the basic control
+variable, velocity as the intermediate variable; and the same servo with the observer removed,
+the reference of eq. 7).  Analysis: :mod:`drake_robctl.analysis.dob_sensitivity`; figures:
+:mod:`drake_robctl.experiments.dob_figures`.
 
 The characteristic polynomial, in :math:`\\sigma = s/\\omega_n` with :math:`W = \\omega_r/\\omega_n`,
 
@@ -24,33 +25,38 @@ The characteristic polynomial, in :math:`\\sigma = s/\\omega_n` with :math:`W = 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from drake_robctl.analysis import dob_sensitivity as ds
+from drake_robctl.experiments import dob_figures as figures
 from drake_robctl.experiments.registry import (
     Claim,
     ClaimResult,
-    claim_metric,
-    Experiment,
     Parameter,
-    register,
+    claim_metric,
     register_claim,
 )
-from drake_robctl.experiments.schemes import BlockScheme, register_scheme
-from drake_robctl.observers.dob_schemes import (
-    build_siso_dob_diagram,
-    rest_to_rest_trajectory,
-    run_siso_step_load,
+from drake_robctl.experiments.skeleton import define_experiment
+from drake_robctl.planners.rest_to_rest import rest_to_rest_trajectory
+from drake_robctl.schemes.scheme import simulate_scheme
+from drake_robctl.schemes.servo_disturbance_observer import (
+    FIG3_SETTINGS,
+    servo_pd_observer_scheme,
 )
+from drake_robctl.simulation import SimulationSettings
 
 __all__ = [
     "SENSITIVITY_METRICS",
     "STEP_LOAD_METRICS",
+    "STEP_LOAD_SIMULATION",
+    "SensitivityStudy",
+    "StepLoadStudy",
+    "sensitivity_study",
     "sensitivity_metrics",
-    "run_sensitivity",
-    "run_step_load",
-    "build_fig3_scheme",
-    "build_fig3_pd_alone_scheme",
+    "step_load_study",
+    "step_load_metrics",
 ]
 
 # ----------------------------------------------------------------------------------------------
@@ -89,18 +95,23 @@ _SENSITIVITY_PARAMETERS = (
 )
 
 
-def sensitivity_metrics(params: dict) -> tuple[dict, ds.SensitivityGrid, ds.SensitivityGrid]:
-    """Metrics of ``dob-sensitivity`` and the two grids they come from.
 
-    The Fig. 5 grid has β = 0; the Fig. 6 grid sweeps β ∈ [0, ``beta_max``].  Damping ratio
-    of a root :math:`s`: :math:`-\\mathrm{Re}\\,s/|s|`; time-constant ratio: slowest
-    :math:`-1/\\mathrm{Re}\\,s` over that of the nominal :math:`P_c` at the same W
-    (``max_time_constant_ratio_servo``: over that of :math:`s^2 + 2\\zeta s + 1`).
 
-    Returns
-    -------
-    metrics : dict
-    grid_fig5, grid_fig6 : SensitivityGrid
+@dataclass(frozen=True)
+class SensitivityStudy:
+    """The two grids of ``dob-sensitivity``: Fig. 5 (β = 0) and Fig. 6 (β ∈ [0, ``beta_max``])."""
+
+    grid_fig5: ds.SensitivityGrid
+    grid_fig6: ds.SensitivityGrid
+
+
+def sensitivity_study(params: dict) -> SensitivityStudy:
+    """Roots of :math:`P_c` over the Fig. 5 and Fig. 6 grids of ``params``.
+
+    Raises
+    ------
+    ValueError
+        If ``delta_max`` <= ``delta_min`` or ``w_max`` <= ``w_min``.
     """
     if params["delta_max"] <= params["delta_min"]:
         raise ValueError(f"delta_max must be > delta_min = {params['delta_min']}, "
@@ -111,9 +122,18 @@ def sensitivity_metrics(params: dict) -> tuple[dict, ds.SensitivityGrid, ds.Sens
     ws = np.linspace(params["w_min"], params["w_max"], params["n_w"])
     betas = np.linspace(0.0, params["beta_max"], params["n_beta"])
     zeta, gamma = params["zeta"], params["gamma"]
-    g5 = ds.sensitivity_grid(deltas, ws, [0.0], zeta=zeta, gamma=gamma)
-    g6 = ds.sensitivity_grid(deltas, ws, betas, zeta=zeta, gamma=gamma)
+    return SensitivityStudy(ds.sensitivity_grid(deltas, ws, [0.0], zeta=zeta, gamma=gamma),
+                            ds.sensitivity_grid(deltas, ws, betas, zeta=zeta, gamma=gamma))
 
+
+def sensitivity_metrics(study: SensitivityStudy, params: dict) -> dict:
+    """Metrics of ``dob-sensitivity``.
+
+    Damping ratio of a root :math:`s`: :math:`-\\mathrm{Re}\\,s/|s|`; time-constant ratio:
+    slowest :math:`-1/\\mathrm{Re}\\,s` over that of the nominal :math:`P_c` at the same W
+    (``max_time_constant_ratio_servo``: over that of :math:`s^2 + 2\\zeta s + 1`).
+    """
+    g5, g6 = study.grid_fig5, study.grid_fig6
     zmap = g5.min_damping_map
     tmap = g5.time_constant_ratio_map("nominal")
     iz = np.unravel_index(np.nanargmin(zmap), zmap.shape)
@@ -122,12 +142,8 @@ def sensitivity_metrics(params: dict) -> tuple[dict, ds.SensitivityGrid, ds.Sens
     tau6 = ds.time_constants(g6.roots).max(axis=-1)                   # (nW, nδ, nβ)
     tau_ref = ds.time_constants(g6.nominal_roots).max(axis=-1)[:, None, None]
     i6 = np.unravel_index(np.nanargmax(tau6 / tau_ref), tau6.shape)
-    # Routh-Hurwitz margin δ_max(W, β) − δ over the Fig. 6 grid (> 0 means stable)
-    margin = np.array([[ds.stability_bounds(zeta, w, b, gamma).delta_max for b in betas]
-                       for w in ws])                                  # (nW, nβ)
-    margin = (margin[:, None, :] - deltas[None, :, None]).min()
     over = g5.delta_values <= 0.0
-    metrics = {
+    return {
         "min_damping": float(zmap.min()),
         "min_damping_at_w": float(g5.bandwidth_ratios[iz[0]]),
         "min_damping_at_delta": float(g5.delta_values[iz[1]]),
@@ -139,44 +155,21 @@ def sensitivity_metrics(params: dict) -> tuple[dict, ds.SensitivityGrid, ds.Sens
         "max_time_constant_ratio_beta01": float(g6.time_constant_ratio_map("nominal").max()),
         "max_time_constant_ratio_beta01_at_beta": float(g6.beta_values[i6[2]]),
         "all_stable": float(bool(g5.stable.all() and g6.stable.all())),
-        "min_routh_hurwitz_margin": float(margin),
+        # Routh-Hurwitz margin δ_max(W, β) − δ over the Fig. 6 grid (> 0 means stable)
+        "min_routh_hurwitz_margin": g6.routh_hurwitz_margin(),
         "min_damping_overestimated": float(zmap[:, over].min()) if over.any() else float("nan"),
     }
-    return metrics, g5, g6
 
 
-def run_sensitivity(params: dict, ctx) -> dict:
-    """Run ``dob-sensitivity``: metrics over the grids and the Figs. 5-6 plots."""
-    metrics, g5, g6 = sensitivity_metrics(params)
+def _record_sensitivity(study: SensitivityStudy, params: dict, ctx) -> None:
+    # The Fig. 6 roots (~10 MB) go with the figures only: sweeps run without plots.
     if ctx.plots:
-        deltas = (params["delta_min"], params["delta_max"])
-        ws = (params["w_min"], params["w_max"])
-        ctx.save_figure(
-            ds.plot_root_loci(np.linspace(*deltas, 101), np.linspace(*ws, 101),
-                              zeta=params["zeta"], gamma=params["gamma"]),
-            "root_loci",
-            f"Fig. 5: roots of Pc in s/ωn for δ ∈ [{deltas[0]:g}, {deltas[1]:g}] (full lines, one "
-            f"per W) and W ∈ [{ws[0]:g}, {ws[1]:g}] (dotted, one per δ); ζ = {params['zeta']:g}, "
-            f"γ = {params['gamma']:g}, β = 0.  Dashed: damping 0.5.")
-        # The envelope figure draws one curve per W: a coarse W axis keeps it readable.
-        g6_plot = ds.sensitivity_grid(g6.delta_values, np.linspace(*ws, 8), g6.beta_values,
-                                      zeta=params["zeta"], gamma=params["gamma"])
-        ctx.save_figure(
-            ds.plot_root_locus_envelopes(g6_plot),
-            "root_locus_envelopes",
-            f"Fig. 6: envelopes over δ and β ∈ [0, {params['beta_max']:g}] (our reading of the "
-            f"scan's lost symbol): region swept by the roots, smallest damping ratio and largest "
-            f"time-constant ratio against δ, one curve per W.")
-        ctx.save_figure(
-            ds.plot_stability_region(zeta=params["zeta"], gamma=params["gamma"]),
-            "stability_region",
-            "Routh-Hurwitz stability region in (W, δ) for β = 0, with the range of Figs. 5-6.")
+        g6 = study.grid_fig6
         ctx.save_signals("sensitivity_grid", delta=g6.delta_values, w=g6.bandwidth_ratios,
                          beta=g6.beta_values, roots=g6.roots, nominal_roots=g6.nominal_roots)
-    return metrics
 
 
-register(Experiment(
+define_experiment(
     id="dob-sensitivity",
     title="Sensitivity of the P-D + disturbance observer servo to model mismatch (Figs. 5-6)",
     source="003 Figs. 5-6, eqs. 9-12",
@@ -187,10 +180,13 @@ register(Experiment(
         "damping ratio and largest time-constant ratio to the nominal Pc, for β = 0 and over "
         "β ∈ [0, 1]."),
     parameters=_SENSITIVITY_PARAMETERS,
-    run=run_sensitivity,
+    study=sensitivity_study,
+    measure=sensitivity_metrics,
+    figures=figures.sensitivity_figures,
+    record=_record_sensitivity,
     metrics=SENSITIVITY_METRICS,
     tags=("003", "analysis"),
-))
+)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -210,17 +206,22 @@ STEP_LOAD_METRICS = (
 )
 
 _STEP_LOAD_PARAMETERS = (
-    Parameter("duration", 2.5, "s", "simulated time (must exceed load_time)", low=1e-3),
-    Parameter("inertia", 0.05, "kg·m²", "true rotor inertia M", low=1e-6),
+    Parameter("duration", FIG3_SETTINGS["duration"], "s", "simulated time (must exceed load_time)",
+              low=1e-3),
+    Parameter("inertia", FIG3_SETTINGS["inertia"], "kg·m²", "true rotor inertia M", low=1e-6),
     Parameter("inertia_estimate_scale", 1.0, "", "M̂/M (1: exact model)", low=0.05, high=20.0),
-    Parameter("omega_n", 20.0, "rad/s", "nominal closed-loop natural frequency ωn", low=1e-3),
-    Parameter("zeta", 1.0, "", "nominal damping factor ζ", low=1e-3),
-    Parameter("omega_r", 40.0, "1/s", "observer bandwidth ωr", low=1e-3),
-    Parameter("load_torque", 1.0, "N·m", "size of the step load τ_L"),
-    Parameter("load_time", 1.0, "s", "time of the load step (after the move)", low=0.0),
-    Parameter("move_amplitude", 1.0, "rad", "rest-to-rest move q_d: 0 → amplitude"),
-    Parameter("move_start", 0.1, "s", "start of the move", low=0.0),
-    Parameter("move_duration", 0.5, "s", "duration of the (quintic) move", low=1e-3),
+    Parameter("omega_n", FIG3_SETTINGS["omega_n"], "rad/s",
+              "nominal closed-loop natural frequency ωn", low=1e-3),
+    Parameter("zeta", FIG3_SETTINGS["zeta"], "", "nominal damping factor ζ", low=1e-3),
+    Parameter("omega_r", FIG3_SETTINGS["omega_r"], "1/s", "observer bandwidth ωr", low=1e-3),
+    Parameter("load_torque", FIG3_SETTINGS["load_torque"], "N·m", "size of the step load τ_L"),
+    Parameter("load_time", FIG3_SETTINGS["load_time"], "s", "time of the load step (after the move)",
+              low=0.0),
+    Parameter("move_amplitude", FIG3_SETTINGS["move_amplitude"], "rad",
+              "rest-to-rest move q_d: 0 → amplitude"),
+    Parameter("move_start", FIG3_SETTINGS["move_start"], "s", "start of the move", low=0.0),
+    Parameter("move_duration", FIG3_SETTINGS["move_duration"], "s",
+              "duration of the (quintic) move", low=1e-3),
     Parameter("damping", 0.0, "N·m·s/rad", "plant viscous friction B (unknown to the controller)",
               low=0.0),
     Parameter("stiffness", 0.0, "N·m/rad", "plant restoring stiffness K (unknown)", low=0.0),
@@ -228,79 +229,114 @@ _STEP_LOAD_PARAMETERS = (
 )
 
 
-def _step_load_kwargs(params: dict) -> dict:
-    return dict(
-        inertia=params["inertia"], omega_n=params["omega_n"], zeta=params["zeta"],
-        omega_r=params["omega_r"], inertia_estimate=params["inertia"] * params["inertia_estimate_scale"],
-        damping=params["damping"], stiffness=params["stiffness"],
-        load_torque=params["load_torque"], load_time=params["load_time"],
-        move=(params["move_amplitude"], params["move_start"], params["move_duration"]),
-        t_final=params["duration"], acceleration_feedforward=params["acceleration_feedforward"])
+#: Drake's error-controlled RK3 at a 1e-10 target accuracy (steps <= 0.1 s), in one piece.
+STEP_LOAD_SIMULATION = SimulationSettings(integrator="runge_kutta3", accuracy=1e-10,
+                                          max_step=0.1, chunks=1)
 
 
-def run_step_load(params: dict, ctx) -> dict:
-    """Run ``dob-siso-step-load``: the Fig. 3 servo with and without observer, same move and load.
+@dataclass(frozen=True)
+class StepLoadStudy:
+    """The two runs of ``dob-siso-step-load``.
+
+    Attributes
+    ----------
+    signals : dict
+        Arrays ``t``, ``q_desired``, ``q_with_observer``, ``q_without_observer``,
+        ``error_with_observer``, ``error_without_observer`` (:math:`q_d - q`),
+        ``torque_with_observer``, ``torque_without_observer``, ``disturbance_estimate``.
+    predicted_error_without_observer : float
+        The closed-form steady-state error of P-D alone, :math:`\\tau_L/(\\hat M\\omega_n^2+K)`.
+    """
+
+    signals: dict[str, np.ndarray]
+    predicted_error_without_observer: float
+
+
+def step_load_study(params: dict) -> StepLoadStudy:
+    """The Fig. 3 servo with and without the observer: the same move, then the same step load.
+
+    The servo makes a quintic rest-to-rest move, then a step load ``load_torque`` hits at
+    ``load_time``.  Both schemes are simulated on the same scope grid.
 
     Raises
     ------
     ValueError
-        If ``load_time`` is not after the move and before ``duration``.
+        If ``load_time`` is not inside (end of move, ``duration``).
     """
-    r = run_siso_step_load(**_step_load_kwargs(params))
-    t = r["t"]
-    before = t < params["load_time"]
-    metrics = {k: r[k] for k in STEP_LOAD_METRICS if k in r}
-    metrics["tracking_error_max"] = float(np.max(np.abs(r["error_without_observer"][before])))
-    ss_without = r["steady_state_error_without_observer"]
-    metrics["load_rejection_ratio"] = (r["steady_state_error_with_observer"] / ss_without
-                                       if ss_without > 0.0 else float("nan"))
-    ctx.save_signals("siso_step_load", **{k: v for k, v in r.items() if isinstance(v, np.ndarray)})
-    if ctx.plots:
-        _plot_step_load(ctx, r, params)
-    return metrics
+    t_start, t_final = params["move_start"], params["duration"]
+    if not (t_start + params["move_duration"] <= params["load_time"] < t_final):
+        raise ValueError(f"load_time must be in [{t_start + params['move_duration']:g}, "
+                         f"t_final={t_final:g}) (after the move), got {params['load_time']!r}")
+    trajectory = rest_to_rest_trajectory(0.0, params["move_amplitude"], t_start,
+                                         params["move_duration"], t_final)
+    runs = {}
+    for with_observer in (True, False):
+        scheme = servo_pd_observer_scheme(
+            params["inertia"], params["omega_n"], params["zeta"], params["omega_r"],
+            params["inertia"] * params["inertia_estimate_scale"], with_observer=with_observer,
+            damping=params["damping"], stiffness=params["stiffness"],
+            load_torque=params["load_torque"], load_time=params["load_time"],
+            desired_trajectory=trajectory,
+            acceleration_feedforward=params["acceleration_feedforward"])
+        runs[with_observer] = simulate_scheme(scheme, t_final, settings=STEP_LOAD_SIMULATION)
+    w, wo = runs[True], runs[False]
+    n = min(w.time("state").size, wo.time("state").size)
+    t = w.time("state")[:n]
+    if not np.allclose(t, wo.time("state")[:n]):
+        raise RuntimeError("the two runs were not logged on the same time grid")
+    q_desired = w["desired_state"][:n, 0]
+    m_hat = params["inertia"] * params["inertia_estimate_scale"]
+    predicted = float(abs(params["load_torque"]) / (m_hat * params["omega_n"] ** 2
+                                                    + params["stiffness"]))
+    return StepLoadStudy({
+        "t": t,
+        "q_desired": q_desired,
+        "q_with_observer": w["state"][:n, 0],
+        "q_without_observer": wo["state"][:n, 0],
+        "error_with_observer": q_desired - w["state"][:n, 0],
+        "error_without_observer": wo["desired_state"][:n, 0] - wo["state"][:n, 0],
+        "torque_with_observer": w["actuation"][:n, 0],
+        "torque_without_observer": wo["actuation"][:n, 0],
+        "disturbance_estimate": w["disturbance_estimate"][:n, 0],
+    }, predicted)
 
 
-def _plot_step_load(ctx, r: dict, params: dict) -> None:
-    import matplotlib.pyplot as plt
+def step_load_metrics(study: StepLoadStudy, params: dict) -> dict:
+    """Metrics of ``dob-siso-step-load``.
 
-    t = r["t"]
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.0), sharex=True)
-    ax = axes[0]
-    ax.plot(t, r["q_desired"], "k:", lw=1.2, label="desired q_d")
-    ax.plot(t, r["q_with_observer"], "-", lw=1.4, label="P-D + observer")
-    ax.plot(t, r["q_without_observer"], "--", lw=1.4, label="P-D alone")
-    ax.axvline(params["load_time"], color="0.6", lw=0.8)
-    ax.set_ylabel("q (rad)")
-    ax.legend(fontsize=8)
-    ax.set_title(f"Fig. 3 servo: M = {params['inertia']:g} kg·m², M̂/M = "
-                 f"{params['inertia_estimate_scale']:g}, ωn = {params['omega_n']:g} rad/s, "
-                 f"ζ = {params['zeta']:g}, ωr = {params['omega_r']:g} 1/s; load "
-                 f"{params['load_torque']:g} N·m at t = {params['load_time']:g} s", fontsize=9)
-    ax = axes[1]
-    ax.plot(t, r["error_with_observer"], "-", lw=1.4, label="P-D + observer")
-    ax.plot(t, r["error_without_observer"], "--", lw=1.4, label="P-D alone")
-    ax.axhline(r["predicted_steady_state_error_without_observer"] * np.sign(params["load_torque"]),
-               color="0.5", ls=":", lw=1.0, label="τ_L/(M̂ωn² + K)")
-    ax.axvline(params["load_time"], color="0.6", lw=0.8)
-    ax.set_ylabel("error q_d − q (rad)")
-    ax.legend(fontsize=8)
-    ax = axes[2]
-    ax.plot(t, r["torque_with_observer"], "-", lw=1.4, label="motor torque, P-D + observer")
-    ax.plot(t, r["torque_without_observer"], "--", lw=1.4, label="motor torque, P-D alone")
-    ax.plot(t, r["disturbance_estimate"], "-.", lw=1.2, label="observer estimate M̂ωr r")
-    ax.axvline(params["load_time"], color="0.6", lw=0.8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("torque (N·m)")
-    ax.legend(fontsize=8)
-    for a in axes:
-        a.grid(alpha=0.3)
-    fig.tight_layout()
-    ctx.save_figure(fig, "step_load_response",
-                    "Rest-to-rest move then a step load: position, error and torques with and "
-                    "without the disturbance observer (Fig. 3 scheme).")
+    - ``steady_state_error_with_observer`` / ``..._without_observer``: :math:`|q_d - q|` at
+      the end;
+    - ``predicted_steady_state_error_without_observer``: :math:`\\tau_L/(\\hat M\\omega_n^2+K)`;
+    - ``tracking_difference_max``: :math:`\\max |q_{with} - q_{without}|` before the load, and
+      ``tracking_error_max`` the largest error of P-D alone then;
+    - ``peak_error_after_load_with_observer`` / ``..._without_observer``: largest
+      :math:`|q_d - q|` after ``load_time``;
+    - ``disturbance_estimate_final``: observer estimate at the end (→ τ_L);
+    - ``load_rejection_ratio``: final error with the observer over that without.
+    """
+    r = study.signals
+    t, err_w, err_wo = r["t"], r["error_with_observer"], r["error_without_observer"]
+    before, after = t < params["load_time"], t >= params["load_time"]
+    ss_with, ss_without = float(abs(err_w[-1])), float(abs(err_wo[-1]))
+    return {
+        "steady_state_error_with_observer": ss_with,
+        "steady_state_error_without_observer": ss_without,
+        "predicted_steady_state_error_without_observer": study.predicted_error_without_observer,
+        "tracking_difference_max": float(np.max(np.abs(r["q_with_observer"][before]
+                                                       - r["q_without_observer"][before]))),
+        "tracking_error_max": float(np.max(np.abs(err_wo[before]))),
+        "peak_error_after_load_with_observer": float(np.max(np.abs(err_w[after]))),
+        "peak_error_after_load_without_observer": float(np.max(np.abs(err_wo[after]))),
+        "disturbance_estimate_final": float(r["disturbance_estimate"][-1]),
+        "load_rejection_ratio": ss_with / ss_without if ss_without > 0.0 else float("nan"),
+    }
 
 
-register(Experiment(
+def _record_step_load(study: StepLoadStudy, params: dict, ctx) -> None:
+    ctx.save_signals("siso_step_load", **study.signals)
+
+
+define_experiment(
     id="dob-siso-step-load",
     title="P-D servomechanism with and without disturbance observer: move, then step load (Fig. 3)",
     source="003 Fig. 3, eqs. 3-8",
@@ -311,10 +347,13 @@ register(Experiment(
         "tracking response is the same with and without the observer (exact model), and only "
         "the observer removes the steady-state error τ_L/(M̂ωn²) of the load."),
     parameters=_STEP_LOAD_PARAMETERS,
-    run=run_step_load,
+    study=step_load_study,
+    measure=step_load_metrics,
+    figures=figures.step_load_figures,
+    record=_record_step_load,
     metrics=STEP_LOAD_METRICS,
     tags=("003", "siso"),
-))
+)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -413,52 +452,4 @@ register_claim(Claim(
     paper_value="zero steady-state error with the observer",
     experiments=("dob-siso-step-load",),
     evaluate=_claim_load_rejection,
-))
-
-
-# ----------------------------------------------------------------------------------------------
-# Block schemes
-# ----------------------------------------------------------------------------------------------
-
-def _scheme_defaults() -> dict:
-    return {p.name: p.default for p in _STEP_LOAD_PARAMETERS}
-
-
-def _scheme_diagram(with_observer: bool):
-    p = _scheme_defaults()
-    kw = _step_load_kwargs(p)
-    trajectory = rest_to_rest_trajectory(0.0, p["move_amplitude"], p["move_start"],
-                                         p["move_duration"], p["duration"])
-    return build_siso_dob_diagram(
-        kw["inertia"], kw["omega_n"], kw["zeta"], kw["omega_r"], kw["inertia_estimate"],
-        damping=kw["damping"], stiffness=kw["stiffness"], with_observer=with_observer,
-        load_torque=kw["load_torque"], load_time=kw["load_time"],
-        desired_trajectory=trajectory,
-        acceleration_feedforward=kw["acceleration_feedforward"]).diagram
-
-
-def build_fig3_scheme():
-    """The ``dob-siso-step-load`` diagram with the observer (Figs. 1-3), default parameters."""
-    return _scheme_diagram(True)
-
-
-def build_fig3_pd_alone_scheme():
-    """The ``dob-siso-step-load`` diagram without the observer (P-D alone), default parameters."""
-    return _scheme_diagram(False)
-
-
-register_scheme(BlockScheme(
-    name="dob_fig3_siso_pd_observer",
-    figure="003 Figs. 1-3",
-    title="Servomechanism with P-D controller and disturbance observer (integrator model driven "
-          "by the basic control variable, velocity as intermediate variable, gain M̂ as final "
-          "control element, step load)",
-    build=build_fig3_scheme,
-))
-
-register_scheme(BlockScheme(
-    name="dob_fig3_siso_pd_alone",
-    figure="003 Fig. 3 (observer removed)",
-    title="The same servomechanism with P-D control alone (the reference of eq. 7)",
-    build=build_fig3_pd_alone_scheme,
 ))

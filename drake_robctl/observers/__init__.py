@@ -1,29 +1,16 @@
-"""Observers: estimators of disturbances and states, and the diagrams built around them.
+"""Observers: estimators of disturbances and states.
 
 - :class:`DisturbanceObserver` (:mod:`.disturbance_observer`): continuous integrator-model
-  disturbance observer (Gorez & Galardini 1991, Figs. 2-3).
-- :func:`build_siso_dob_diagram`, :func:`run_siso_step_load` (:mod:`.dob_schemes`): the P-D
-  servomechanism with disturbance observer of Fig. 3 as a Drake diagram.
+  disturbance observer (Gorez & Galardini 1991, Figs. 2-3); the servomechanism built around
+  it is :func:`drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_scheme`.
 - :class:`ForwardKinematicsObserver` (:mod:`.stewart_fk`): discrete, warm-started
   Newton-Raphson estimate of the Stewart platform pose from its leg lengths (document 002).
 """
 
 from drake_robctl.observers.disturbance_observer import DisturbanceObserver
 from drake_robctl.observers.stewart_fk import ForwardKinematicsObserver
-from drake_robctl.observers.dob_schemes import (
-    SisoDobDiagram,
-    build_siso_dob_diagram,
-    rest_to_rest_trajectory,
-    run_siso_step_load,
-    simulate_siso_dob,
-)
 
 __all__ = [
     "ForwardKinematicsObserver",
     "DisturbanceObserver",
-    "SisoDobDiagram",
-    "build_siso_dob_diagram",
-    "rest_to_rest_trajectory",
-    "run_siso_step_load",
-    "simulate_siso_dob",
 ]

@@ -12,20 +12,28 @@ The joint-space trajectory is obtained side by side with
 :func:`~drake_robctl.planners.to_joint_trajectory` (analytic inverse kinematics of the Puma 560
 on one configuration branch, exact rates :math:`\\dot q = J^{-1}V`,
 :math:`\\ddot q = J^{-1}(A - \\dot J\\dot q)`), and the sides are concatenated in time.
+
+:class:`RectangleTask` holds the rectangle of the document's simulations with our choices
+where the paper gives none, and :func:`puma_rectangle` plans it (cached per process: the
+inverse kinematics of a few thousand samples takes seconds).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_robctl.kinematics.puma560 import fkine
 from drake_robctl.planners.cartesian import cartesian_line, to_joint_trajectory
 from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory
+from drake_robctl.plants.puma560_data import NAMED_POSES
 from drake_robctl.validation import as_vector, check_positive
 
-__all__ = ["RECTANGLE_PLANES", "RectanglePath", "rectangle_path", "rectangle_joint_trajectory"]
+__all__ = ["RECTANGLE_PLANES", "RECTANGLE_ORIENTATION", "RECTANGLE_CONFIG", "RectanglePath",
+           "RectangleTask", "rectangle_path", "rectangle_joint_trajectory", "puma_rectangle"]
 
 #: In-plane axes (u, w) of the named planes, in the base frame: the first side runs along u,
 #: the second along w.
@@ -34,6 +42,12 @@ RECTANGLE_PLANES: dict[str, tuple[tuple[float, float, float], tuple[float, float
     "xy": ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)),   # horizontal plane (z = const)
     "xz": ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),   # vertical plane through the base (y = const)
 }
+
+#: Constant flange orientation along the rectangle of document 003: that of the named pose
+#: ``qn`` (tool pointing along the base x axis, towards the plane of the rectangle).
+RECTANGLE_ORIENTATION = fkine(NAMED_POSES["qn"])[:3, :3].copy()
+#: IK branch of the document 003 path: right arm, elbow up, no wrist flip (as ``qn``).
+RECTANGLE_CONFIG = "run"
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,6 +103,28 @@ class RectanglePath:
     def perimeter(self) -> float:
         """Length of the rectangle (m)."""
         return float(np.linalg.norm(np.diff(self.corners, axis=0), axis=1).sum())
+
+    def phases(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Masks of the sample times ``t``: motion, near a corner, cruise speed.
+
+        Returns
+        -------
+        motion : bool ndarray
+            ``t >= start_hold`` (the end effector has started).
+        corners : bool ndarray
+            In motion and within ``ramp_time`` of a corner time.
+        cruise : bool ndarray
+            On a side, after its acceleration and before its deceleration.
+        """
+        t = np.asarray(t, dtype=float)
+        motion = t >= self.start_hold
+        corners = np.zeros(t.shape, bool)
+        for tc in self.corner_times:
+            corners |= np.abs(t - tc) <= self.ramp_time
+        cruise = np.zeros(t.shape, bool)
+        for t0, side in zip(self.side_start_times, self.sides):
+            cruise |= (t > t0 + self.ramp_time) & (t < t0 + side.duration - self.ramp_time)
+        return motion, corners & motion, cruise
 
     def _side_index(self, t: float) -> int:
         return int(np.clip(np.searchsorted(self.side_start_times, t, side="right") - 1, 0, 3))
@@ -247,3 +283,85 @@ def rectangle_joint_trajectory(path: RectanglePath, *, q_start=None,
     if path.end_hold > 0.0:
         joint = joint.then_hold(path.end_hold)
     return joint
+
+
+@dataclass(frozen=True)
+class RectangleTask:
+    """The rectangle of document 003's simulations, with our choices where the paper is silent.
+
+    Gorez & Galardini give neither the size, the speed nor the plane of the rectangle; the
+    defaults are a 0.3 m (along y) × 0.2 m (along z) rectangle in the vertical plane
+    x = 0.55 m in front of the robot, centred at (0.55, 0, −0.2) m in the base frame
+    (shoulder height is z = 0), cruise speed 0.25 m/s with 0.2 s constant accelerations /
+    decelerations at the corners, 0.5 s at rest on the first corner before the motion and
+    0.5 s after: 5.8 s in all.
+
+    Attributes
+    ----------
+    centre : tuple of 3 float
+        Centre (m), base frame.
+    width, height : float
+        Side lengths (m) along the plane's first and second axes.
+    plane : str
+        One of :data:`RECTANGLE_PLANES`.
+    speed : float
+        Cruise speed (m/s).
+    ramp_time : float
+        Constant acceleration / deceleration time at each corner (s).
+    start_hold, end_hold : float
+        Rest on the first corner before the motion and after it (s).
+    path_rate : float
+        IK sampling rate of each side (Hz).
+    """
+
+    centre: tuple[float, float, float] = (0.55, 0.0, -0.2)
+    width: float = 0.3
+    height: float = 0.2
+    plane: str = "yz"
+    speed: float = 0.25
+    ramp_time: float = 0.2
+    start_hold: float = 0.5
+    end_hold: float = 0.5
+    path_rate: float = 200.0
+
+    @property
+    def duration(self) -> float:
+        """Holds plus the four sides (s): :math:`t_0 + 2(W/V + t_r) + 2(H/V + t_r) + t_1`."""
+        return (self.start_hold + 2.0 * (self.width / self.speed + self.ramp_time)
+                + 2.0 * (self.height / self.speed + self.ramp_time) + self.end_hold)
+
+
+def puma_rectangle(task: RectangleTask = RectangleTask()) -> tuple[RectanglePath, JointTrajectory]:
+    """The rectangle of ``task`` and the Puma 560 joint trajectory that follows it.
+
+    Tool orientation :data:`RECTANGLE_ORIENTATION`, IK branch :data:`RECTANGLE_CONFIG`.
+    Cached per process and per task.
+
+    Returns
+    -------
+    path : RectanglePath
+    joint : JointTrajectory
+        On ``[0, path.duration]``.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, if a value of ``task`` is out of range.
+    UnreachablePathError
+        If the rectangle leaves the workspace or the branch.
+    """
+    if not isinstance(task, RectangleTask):
+        raise ValueError(f"task must be a RectangleTask, got {type(task).__name__}")
+    centre = tuple(float(c) for c in as_vector("centre", task.centre, 3))
+    return _planned_rectangle(centre, float(task.width), float(task.height), str(task.plane),
+                              float(task.speed), float(task.ramp_time), float(task.start_hold),
+                              float(task.end_hold), float(task.path_rate))
+
+
+@functools.lru_cache(maxsize=8)
+def _planned_rectangle(centre, width, height, plane, speed, ramp_time, start_hold, end_hold,
+                       path_rate):
+    path = rectangle_path(centre, width, height, RECTANGLE_ORIENTATION, plane=plane, speed=speed,
+                          ramp_time=ramp_time, start_hold=start_hold, end_hold=end_hold,
+                          rate=path_rate)
+    return path, rectangle_joint_trajectory(path, config=RECTANGLE_CONFIG)

@@ -12,6 +12,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..registry import Registry, UnknownIdError
+from . import puma_disturbance_observer as dob_puma
+from . import servo_disturbance_observer as dob_servo
 
 __all__ = ["SchemeEntry", "CATALOG", "SCHEMES", "UnknownSchemeError"]
 
@@ -55,6 +57,26 @@ CATALOG: tuple[SchemeEntry, ...] = (
     # ---- document 001, chapters 5-6 (workspace, UV-lamp scanning) -------------------------
     # ---- end 001 chapters 5-6 -------------------------------------------------------------
     # ---- document 003 (disturbance observers) ---------------------------------------------
+    SchemeEntry(
+        name="dob_fig3_siso_pd_observer", document="003", figure="Figs. 1-3",
+        title="Servomechanism with P-D controller and disturbance observer (integrator model "
+              "driven by the basic control variable, velocity as intermediate variable, gain M̂ "
+              "as final control element, step load)",
+        build=dob_servo.fig3_servo_pd_observer),
+    SchemeEntry(
+        name="dob_fig3_siso_pd_alone", document="003", figure="Fig. 3 (observer removed)",
+        title="The same servomechanism with P-D control alone (the reference of eq. 7)",
+        build=dob_servo.fig3_servo_pd_alone),
+    SchemeEntry(
+        name="dob_fig7_puma_pd_observer", document="003", figure="Fig. 7",
+        title="Puma rectangle: bank of discrete P-D controllers with disturbance observers "
+              "(numerical-integrator models), ωr = 1000 1/s, Ts = 1 ms, on the continuous robot",
+        build=dob_puma.fig7_puma_pd_observer),
+    SchemeEntry(
+        name="dob_fig8_puma_pd_gravity", document="003", figure="Fig. 8 (broken lines)",
+        title="Puma rectangle: discrete P-D controllers with exact gravity feed-forward "
+              "τ̂_d = g(q_d)",
+        build=dob_puma.fig8_puma_pd_gravity),
     # ---- end 003 --------------------------------------------------------------------------
     # ---- document 002 (Stewart platform) --------------------------------------------------
     # ---- end 002 --------------------------------------------------------------------------
