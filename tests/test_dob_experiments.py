@@ -6,17 +6,30 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.framework import Diagram
 
+from drake_robctl.analysis import sampled_loop as sl
 from drake_robctl.experiments import dob_rectangle as rect
 from drake_robctl.experiments.registry import ClaimResult, claims, get_experiment
 from drake_robctl.experiments.runner import run_experiment
-from drake_robctl.experiments.schemes import schemes
 from drake_robctl.kinematics import puma560 as kin
-from drake_robctl.planners.rectangle import rectangle_joint_trajectory, rectangle_path
+from drake_robctl.planners.rectangle import (
+    RECTANGLE_CONFIG,
+    RECTANGLE_ORIENTATION,
+    puma_rectangle,
+    rectangle_joint_trajectory,
+    rectangle_path,
+)
 from drake_robctl.plants.puma560 import make_puma560_plant
+from drake_robctl.schemes.puma_disturbance_observer import (
+    puma_pd_observer_bank_scheme,
+    start_inertia_estimate,
+)
 
 SHORT = 0.3  # s: inside the 0.5 s rest on the first corner (the observer's start transient)
+#: A shorter step-load run: the move ends at 0.35 s, the load hits at 0.75 s.
+STEP_LOAD = {"duration": 1.5, "load_time": 0.75, "move_start": 0.05, "move_duration": 0.3}
+#: Time-constant ratio at W = 1, δ = −0.5, β = 1 (ζ = 1, γ = 0), from numpy.roots of eq. 10.
+_BETA01_RATIO = -1.0 / np.roots([0.5, 4.0, 3.0, 1.0]).real.max()
 
 
 @pytest.fixture(scope="module")
@@ -34,7 +47,7 @@ def short_rect_metrics(out):
 # ---------------------------------------------------------------------------- the path
 
 def test_rectangle_joint_path_stays_on_the_rectangle_at_constant_cruise_speed():
-    path, joint = rect.default_rectangle()
+    path, joint = puma_rectangle()
     assert path.perimeter == pytest.approx(1.0)
     assert path.duration == pytest.approx(rect.DEFAULT_DURATION) == pytest.approx(5.8)
     # FK of the interpolated joint path, between the IK samples too, is on the rectangle.
@@ -44,12 +57,12 @@ def test_rectangle_joint_path_stays_on_the_rectangle_at_constant_cruise_speed():
     assert np.abs(p - path.position(t)).max() < 1e-6
     # The tool orientation is constant.
     R = kin.fkine_many(q[::50])[:, :3, :3]
-    assert np.abs(R - rect.RECTANGLE_ORIENTATION).max() < 1e-6
+    assert np.abs(R - RECTANGLE_ORIENTATION).max() < 1e-6
     # Flange speed from the joint rates: 0.25 m/s on the straight parts, at rest on corners.
     J = np.array([kin.jacob0(x) for x in q])
     v = np.einsum("kij,kj->ki", J, qd)[:, :3]
     speed = np.linalg.norm(v, axis=1)
-    _, corners, cruise = rect._windows(t, path)
+    _, corners, cruise = path.phases(t)
     assert np.abs(speed[cruise] - 0.25).max() < 1e-3
     for tc in path.corner_times:
         assert speed[np.argmin(np.abs(t - tc))] < 1e-3
@@ -61,12 +74,12 @@ def test_rectangle_joint_path_stays_on_the_rectangle_at_constant_cruise_speed():
     vk = np.einsum("kij,kj->ki", Jk, joint.qd[::20])[:, :3]
     assert np.abs(vk - path.velocity(joint.t[::20])).max() < 1e-8
     # One IK branch all along, far from singularities.
-    assert {kin.classify_configuration(x) for x in joint.q[::10]} == {rect.RECTANGLE_CONFIG}
+    assert {kin.classify_configuration(x) for x in joint.q[::10]} == {RECTANGLE_CONFIG}
     assert min(kin.manipulability(x) for x in joint.q[::25]) > 0.05
 
 
 def test_rectangle_path_rejects_bad_parameters():
-    R = rect.RECTANGLE_ORIENTATION
+    R = RECTANGLE_ORIENTATION
     with pytest.raises(ValueError, match="ramp_time"):
         rectangle_path((0.55, 0.0, -0.2), 0.3, 0.2, R, speed=0.25, ramp_time=1.0)
     with pytest.raises(ValueError, match="plane"):
@@ -85,7 +98,9 @@ def test_sensitivity_experiment_reports_the_paper_grid_bounds(out):
     assert m["min_damping"] == pytest.approx(0.5, abs=1e-9)
     assert (m["min_damping_at_w"], m["min_damping_at_delta"]) == pytest.approx((1.0, 1.0))
     assert m["max_time_constant_ratio"] == pytest.approx(2.0, rel=1e-6)
-    assert m["max_time_constant_ratio_beta01"] == pytest.approx(2.5184, rel=1e-3)
+    # Over β ∈ [0, 1] the largest is at W = 1, δ = −0.5, β = 1: the slowest root of eq. 10,
+    # 0.5σ³ + 4σ² + 3σ + 1, against that of (σ + 1)³.
+    assert m["max_time_constant_ratio_beta01"] == pytest.approx(_BETA01_RATIO, rel=1e-9)
     assert m["all_stable"] == 1.0 and m["min_routh_hurwitz_margin"] > 0.0
     # Overestimated inertia (δ <= 0) is the robust side.
     assert m["min_damping_overestimated"] > 0.75
@@ -100,8 +115,7 @@ def test_sensitivity_rejects_an_empty_range(out):
 # ---------------------------------------------------------------------------- SISO
 
 def test_siso_step_load_rejected_only_with_observer_and_tracking_unchanged(out):
-    m = run_experiment("dob-siso-step-load", {"duration": 2.0}, out, animate=False,
-                       plots=True).metrics
+    m = run_experiment("dob-siso-step-load", STEP_LOAD, out, animate=False, plots=True).metrics
     assert m["tracking_difference_max"] < 1e-9 < m["tracking_error_max"]
     assert m["steady_state_error_with_observer"] < 1e-6
     # τ_L/(M̂ωn²) = 1/(0.05·400) = 0.05 rad without the observer.
@@ -111,7 +125,7 @@ def test_siso_step_load_rejected_only_with_observer_and_tracking_unchanged(out):
 
 
 def test_siso_step_load_with_mismatched_inertia_changes_tracking(out):
-    m = run_experiment("dob-siso-step-load", {"duration": 2.0, "inertia_estimate_scale": 0.8},
+    m = run_experiment("dob-siso-step-load", {**STEP_LOAD, "inertia_estimate_scale": 0.8},
                        out / "mismatch", animate=False, plots=False).metrics
     assert m["tracking_difference_max"] > 1e-3
     assert m["steady_state_error_with_observer"] < 1e-6
@@ -151,9 +165,9 @@ def test_exact_gravity_feedforward_holds_the_arm_at_rest(short_rect_metrics):
 
 def test_pd_alone_static_sag_is_gravity_over_servo_stiffness(out):
     # At rest P-D alone settles where M̂ωn²(q0 − q) = g(q) (diagonal M̂, Kp = ωn²).
-    path, joint = rect.default_rectangle()
+    path, joint = puma_rectangle()
     q0 = joint.q[0]
-    m_hat = rect.start_inertia_estimate(q0)
+    m_hat = start_inertia_estimate(q0)
     plant = make_puma560_plant()
     ctx = plant.CreateDefaultContext()
     q = q0.copy()
@@ -184,25 +198,29 @@ def test_sampled_velocity_loops_have_poles_one_minus_kr_ts_times_eig_minv_mhat()
     # Without P-D (ωn -> 0) and friction, the residual r = v - q̇ of the held-torque loop obeys
     # r_{k+1} = (I - Ts·Kr·M(q0)^-1 M̂) r_k: for decoupled joints with M̂ = M the pole is
     # 1 - Kr·Ts (the paper's limit Kr·Ts < 2); the coupling spreads eig(M^-1 M̂) to 0.84..1.26.
-    q0 = rect.default_rectangle()[1].q[0]
-    m_hat = rect.start_inertia_estimate(q0)
+    joint = puma_rectangle()[1]
+    q0 = joint.q[0]
+    m_hat = start_inertia_estimate(q0)
     plant = make_puma560_plant()
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, q0)
     mu = np.linalg.eigvals(np.linalg.solve(plant.CalcMassMatrix(ctx), np.diag(m_hat))).real
     assert mu.max() > 1.2 and mu.min() < 0.9
     for ts in (1e-3, 2e-3):
-        A = rect.sampled_loop_matrix(q0, omega_n=1e-6, zeta=1.0, omega_r=1000.0,
-                                     inertia_estimate=m_hat, period=ts, viscous_friction=False)
-        assert A.shape == (18, 18)
+        scheme = puma_pd_observer_bank_scheme(joint, omega_r=1000.0, period=ts, omega_n=1e-6,
+                                              viscous_friction=False)
+        A = sl.sampled_loop_matrix(sl.rest_linearization(scheme.plant, q0),
+                                   scheme.blocks["controller"])
+        assert A.shape == (18, 18)  # [q; q̇; v]
         ev = np.linalg.eigvals(A)
         for pole in 1.0 - ts * 1000.0 * mu:
             assert np.min(np.abs(ev - pole)) < 1e-4
     # So at Ts = 2 ms one pole is 1 - 2·1.26 = -1.52: unstable.
     assert (1.0 - 2e-3 * 1000.0 * mu).min() < -1.5
     # P-D alone: the unused model velocity is left out of the loop.
-    assert rect.sampled_loop_matrix(q0, omega_n=20.0, zeta=1.0, omega_r=0.0,
-                                    inertia_estimate=m_hat, period=1e-3).shape == (12, 12)
+    scheme = puma_pd_observer_bank_scheme(joint, omega_r=0.0, period=1e-3)
+    assert sl.sampled_loop_matrix(sl.rest_linearization(scheme.plant, q0),
+                                  scheme.blocks["controller"]).shape == (12, 12)
 
 
 def test_rectangle_run_with_plots_and_animation_writes_fig8_files(out):
@@ -232,8 +250,7 @@ def test_dob_claims_evaluate_on_measured_metrics(out, short_rect_metrics):
     metrics["dob-sensitivity"] = run_experiment("dob-sensitivity", {}, out, animate=False,
                                                 plots=False).metrics
     metrics["dob-siso-step-load"] = run_experiment(
-        "dob-siso-step-load", {"duration": 2.0}, out / "claims", animate=False,
-        plots=False).metrics
+        "dob-siso-step-load", STEP_LOAD, out / "claims", animate=False, plots=False).metrics
     mine = [c for c in claims() if c.id.startswith("003-")]
     assert len(mine) == 11
     results = {c.id: c.evaluate({e: metrics[e] for e in c.experiments}) for c in mine}
@@ -241,24 +258,8 @@ def test_dob_claims_evaluate_on_measured_metrics(out, short_rect_metrics):
         assert isinstance(r, ClaimResult) and r.measured, cid
     assert results["003-fig5-6-damping"].holds
     assert results["003-fig5-6-response-time"].holds
-    assert "2.518" in results["003-fig5-6-response-time"].measured
+    assert f"{_BETA01_RATIO:.3f}" in results["003-fig5-6-response-time"].measured
     assert results["003-eq3-tracking-unchanged"].holds
     assert results["003-eq4-load-rejection"].holds
     assert not results["003-fig9-ts-2ms"].holds
     assert "diverged" in results["003-fig9-ts-2ms"].measured
-
-
-def test_dob_block_schemes_are_registered_with_named_blocks():
-    by_name = {s.name: s for s in schemes()}
-    for name in ("dob_fig3_siso_pd_observer", "dob_fig3_siso_pd_alone",
-                 "dob_fig7_puma_pd_observer", "dob_fig8_puma_pd_gravity"):
-        assert name in by_name
-    diagram = by_name["dob_fig8_puma_pd_gravity"].build()
-    assert isinstance(diagram, Diagram)
-    names = {s.get_name() for s in diagram.GetSystems()}
-    assert {"rectangle_trajectory", "gravity_feedforward", "pd_controller_bank",
-            "puma560"} <= names
-    names = {s.get_name() for s in by_name["dob_fig7_puma_pd_observer"].build().GetSystems()}
-    assert "pd_observer_bank" in names and "gravity_feedforward" not in names
-    names = {s.get_name() for s in by_name["dob_fig3_siso_pd_observer"].build().GetSystems()}
-    assert {"pd_controller", "disturbance_observer", "final_control_element", "servo"} <= names

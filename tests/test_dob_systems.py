@@ -1,4 +1,5 @@
-"""Disturbance-observer systems: servo plant, continuous observer, SISO diagram, discrete bank."""
+"""Disturbance-observer systems: servo plant, continuous observer, the Fig. 3 scheme, the
+discrete bank of Fig. 7 and the linear analysis of its sampled loop."""
 
 import numpy as np
 import pytest
@@ -8,10 +9,22 @@ from pydrake.systems.primitives import ConstantVectorSource, Linearize, VectorLo
 from scipy import signal
 
 from drake_robctl.analysis import dob_sensitivity as ds
+from drake_robctl.analysis import dob_transfer_functions as tf
+from drake_robctl.analysis import sampled_loop as sl
 from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
-from drake_robctl.observers import (DisturbanceObserver, build_siso_dob_diagram,
-                                    run_siso_step_load, simulate_siso_dob)
+from drake_robctl.observers import DisturbanceObserver
+from drake_robctl.planners.rest_to_rest import rest_to_rest_trajectory
 from drake_robctl.plants.servo import make_servo_plant
+from drake_robctl.schemes import Scheme, simulate_scheme
+from drake_robctl.schemes.catalog import SCHEMES
+from drake_robctl.schemes.servo_disturbance_observer import (
+    fig3_servo_pd_observer,
+    servo_pd_observer_scheme,
+)
+from drake_robctl.simulation import SimulationSettings
+
+ACCURATE = SimulationSettings(accuracy=1e-10, max_step=0.1, chunks=1)
+BRIEF = SimulationSettings(accuracy=1e-8, max_step=0.1, chunks=1)
 
 # ----------------------------------------------------------------------------------------------
 # Plant
@@ -58,33 +71,76 @@ def test_continuous_observer_integrates_command_and_outputs_scaled_residual():
 # ----------------------------------------------------------------------------------------------
 
 
+def _connections(diagram):
+    """``(destination block, input port) -> (source block, output port)`` names, from the
+    diagram's own connection map."""
+    return {(dst.get_name(), dst.get_input_port(i).get_name()):
+            (src.get_name(), src.get_output_port(j).get_name())
+            for (dst, i), (src, j) in diagram.connection_map().items()}
+
+
+def test_fig3_scheme_is_wired_as_the_figure():
+    c = _connections(fig3_servo_pd_observer().diagram)
+    control = ("pd_controller", "control")
+    # The observer's model is driven by the basic control variable and reads the measured state.
+    assert c[("disturbance_observer", "commanded_acceleration")] == control
+    assert c[("disturbance_observer", "estimated_state")] == ("servo", "state")
+    # τ = M̂ a + M̂ωr r: final control element and observer estimate summed at the plant input.
+    assert c[("final_control_element", "u0")] == control
+    assert {c[("actuation_sum", "u0")], c[("actuation_sum", "u1")]} == {
+        ("final_control_element", "y0"), ("disturbance_observer", "disturbance_estimate")}
+    assert c[("servo", "actuation")] == ("actuation_sum", "sum")
+    assert c[("servo", "applied_generalized_force")] == ("load_torque", "y0")
+    assert c[("pd_controller", "estimated_state")] == ("servo", "state")
+    assert c[("pd_controller", "desired_state")] == ("desired_trajectory", "y0")
+    alone = _connections(servo_pd_observer_scheme(0.05, 20.0, 1.0, 40.0,
+                                                  with_observer=False).diagram)
+    assert alone[("servo", "actuation")] == ("final_control_element", "y0")
+    assert not any(dst == "disturbance_observer" for dst, _ in alone)
+
+
+def _step_load_runs(t_final, **kw):
+    """The servo with and without the observer, same move and load: final errors and logs."""
+    runs = {}
+    for with_observer in (True, False):
+        scheme = servo_pd_observer_scheme(with_observer=with_observer, **kw)
+        runs[with_observer] = simulate_scheme(scheme, t_final, settings=BRIEF)
+    return runs[True], runs[False]
+
+
 def test_siso_step_load_rejected_with_observer_and_not_without():
-    r = run_siso_step_load(inertia=0.05, omega_n=20.0, zeta=1.0, omega_r=40.0, load_torque=1.0,
-                           load_time=1.0, t_final=2.5)
-    assert r["steady_state_error_with_observer"] < 1e-6
+    move = rest_to_rest_trajectory(0.0, 1.0, 0.05, 0.3, 1.5)
+    w, wo = _step_load_runs(1.5, inertia=0.05, omega_n=20.0, zeta=1.0, omega_r=40.0,
+                            load_torque=1.0, load_time=0.75, desired_trajectory=move)
+    error_w = w["desired_state"][:, 0] - w["state"][:, 0]
+    error_wo = wo["desired_state"][:, 0] - wo["state"][:, 0]
+    assert abs(error_w[-1]) < 1e-6
     # Without observer the P-D stiffness M̂·ωn² = 20 N·m/rad holds the 1 N·m load at 0.05 rad.
-    assert r["steady_state_error_without_observer"] == pytest.approx(0.05, rel=1e-4)
-    assert r["predicted_steady_state_error_without_observer"] == pytest.approx(0.05)
-    assert r["disturbance_estimate_final"] == pytest.approx(1.0, rel=1e-6)
-    assert r["peak_error_after_load_with_observer"] < 0.3 * r["peak_error_after_load_without_observer"]
-    # Exact model, no load yet: the observer does not change the tracking response.
-    assert r["tracking_difference_max"] < 1e-6
-    assert np.abs(r["error_with_observer"][r["t"] < 1.0]).max() > 1e-3  # the move is tracked, not trivial
+    assert error_wo[-1] == pytest.approx(0.05, rel=1e-4)
+    assert w["disturbance_estimate"][-1, 0] == pytest.approx(1.0, rel=1e-6)
+    after = w.time("state") >= 0.75
+    assert np.abs(error_w[after]).max() < 0.3 * np.abs(error_wo[after]).max()
+    # Exact model, no load yet: the observer does not change the tracking response (eq. 3).
+    before = ~after
+    assert np.abs(w["state"][before, 0] - wo["state"][before, 0]).max() < 1e-6
+    assert np.abs(error_w[before]).max() > 1e-3  # the move is tracked, not trivial
 
 
 def test_siso_tracking_differs_with_observer_when_inertia_is_mismatched():
-    r = run_siso_step_load(inertia=0.1, inertia_estimate=0.05, load_torque=0.0, t_final=1.5)
-    assert r["tracking_difference_max"] > 1e-3
-    assert r["steady_state_error_with_observer"] < 1e-6
+    move = rest_to_rest_trajectory(0.0, 1.0, 0.05, 0.3, 1.3)
+    w, wo = _step_load_runs(1.3, inertia=0.1, omega_n=20.0, zeta=1.0, omega_r=40.0,
+                            inertia_estimate=0.05, desired_trajectory=move)
+    assert np.abs(w["state"][:, 0] - wo["state"][:, 0]).max() > 1e-3
+    assert abs(w["desired_state"][-1, 0] - w["state"][-1, 0]) < 1e-6
 
 
 def test_siso_diagram_linearization_has_the_roots_of_pc():
     inertia, inertia_estimate, damping, stiffness = 0.08, 0.05, 0.3, 4.0
     omega_n, zeta, omega_r = 20.0, 0.8, 30.0
-    system = build_siso_dob_diagram(inertia, omega_n, zeta, omega_r, inertia_estimate,
-                                    damping=damping, stiffness=stiffness)
-    context = system.diagram.CreateDefaultContext()
-    linear = Linearize(system.diagram, context)
+    scheme = servo_pd_observer_scheme(inertia, omega_n, zeta, omega_r, inertia_estimate,
+                                      damping=damping, stiffness=stiffness)
+    context = scheme.create_context()
+    linear = Linearize(scheme.diagram, context)
     eig = np.linalg.eigvals(linear.A())
     # The PidController's (unused, ki = 0) integral state adds one eigenvalue at 0.
     assert np.sum(np.abs(eig) < 1e-9) == 1
@@ -98,16 +154,17 @@ def test_siso_diagram_linearization_has_the_roots_of_pc():
 def test_siso_load_response_matches_regulation_transfer_function():
     inertia, inertia_estimate, damping = 0.075, 0.05, 0.2
     omega_n, zeta, omega_r, load, t_load = 15.0, 1.0, 30.0, 0.5, 0.2
-    system = build_siso_dob_diagram(inertia, omega_n, zeta, omega_r, inertia_estimate,
-                                    damping=damping, load_torque=load, load_time=t_load)
-    logs = simulate_siso_dob(system, 1.2)
+    scheme = servo_pd_observer_scheme(inertia, omega_n, zeta, omega_r, inertia_estimate,
+                                      damping=damping, load_torque=load, load_time=t_load)
+    logs = simulate_scheme(scheme, 1.2, settings=ACCURATE)
     c = ds.mismatch_coefficients(inertia, inertia_estimate, omega_n, damping)
-    fr = ds.regulation_tf(omega_n, zeta, omega_r, c.delta, c.beta, c.gamma)
-    after = logs["t"] >= t_load
-    _, q_pred = signal.step(fr, T=logs["t"][after] - t_load)
+    fr = tf.regulation_tf(omega_n, zeta, omega_r, c.delta, c.beta, c.gamma)
+    t, q = logs.time("state"), logs["state"][:, 0]
+    after = t >= t_load
+    _, q_pred = signal.step(fr, T=t[after] - t_load)
     q_pred *= -load / inertia_estimate  # u_p = −τ_L/M̂
-    np.testing.assert_allclose(logs["q"][after], q_pred, atol=1e-8 * 1e3 * np.abs(q_pred).max())
-    assert np.abs(logs["q"][~after]).max() == 0.0
+    np.testing.assert_allclose(q[after], q_pred, atol=1e-8 * 1e3 * np.abs(q_pred).max())
+    assert np.abs(q[~after]).max() == 0.0
     assert np.abs(q_pred).max() > 1e-3
 
 
@@ -186,10 +243,11 @@ def test_discrete_controller_with_zero_observer_gain_is_pd_plus_feedforward():
     controller.get_input_port_desired_state().FixValue(context, xd)
     controller.get_input_port_desired_acceleration().FixValue(context, [1.0, 2.0])
     controller.get_input_port_torque_feedforward().FixValue(context, [3.0, 4.0])
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context)
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).get_value()
     a = KP * (xd[:2] - x[:2]) + KD * (xd[2:] - x[2:]) + np.array([1.0, 2.0])
-    np.testing.assert_allclose(update.get_vector(1).get_value(), MHAT * a + [3.0, 4.0], rtol=1e-12)
-    np.testing.assert_array_equal(update.get_vector(2).get_value(), [0.0, 0.0])
+    # The one state group is z = [v; τ_m; τ̃].
+    np.testing.assert_allclose(update[2:4], MHAT * a + [3.0, 4.0], rtol=1e-12)
+    np.testing.assert_array_equal(update[4:6], [0.0, 0.0])
 
 
 def test_discrete_controller_validates_parameters():
@@ -234,3 +292,82 @@ def test_sampled_observer_rejects_load_on_servo_and_pd_alone_does_not():
     assert abs(q_dob[-1]) < 1e-6
     # P-D alone: −τ_L/(M̂ Kp) = −1/(0.04·400) rad.
     assert q_pd[-1] == pytest.approx(-1.0 / (0.04 * 400.0), rel=1e-3)
+
+
+# ----------------------------------------------------------------------------------------------
+# Linear analysis of the sampled loop (from the systems themselves)
+# ----------------------------------------------------------------------------------------------
+
+
+def test_controller_linearization_is_the_recursion_of_eqs_14_17():
+    # Drake's linearization of the controller equals the recursion written out by hand:
+    # v+ = v + Ts·a, τ = M̂(a + Kr(v − q̇)), τ̃ = M̂Kr(v − q̇), a = −Kp q − Kv q̇ (+ constants).
+    controller = DecentralizedDOBController(2, KP, KD, KR, MHAT, TS)
+    lin = sl.controller_linearization(controller)
+    assert lin.time_period() == TS
+    I, Z = np.eye(2), np.zeros((2, 2))
+    dv = np.hstack([-TS * np.diag(KP), -TS * np.diag(KD)])
+    dtau = np.hstack([-np.diag(MHAT * KP), -np.diag(MHAT * (KD + KR))])
+    dest = np.hstack([Z, -np.diag(MHAT * KR)])
+    np.testing.assert_allclose(lin.B(), np.vstack([dv, dtau, dest]), rtol=1e-14)
+    gain = np.diag(MHAT * KR)
+    np.testing.assert_allclose(lin.A(), np.block([[I, Z, Z], [gain, Z, Z], [gain, Z, Z]]),
+                               rtol=1e-14)
+    np.testing.assert_array_equal(lin.C(), np.hstack([Z, I, Z]))  # actuation: the held τ_m
+    np.testing.assert_array_equal(lin.D(), np.zeros((2, 4)))
+
+
+def _servo_bank_loop(omega_r, period, inertia=0.05, inertia_estimate=0.05, omega_n=20.0):
+    plant = make_servo_plant(inertia)
+    controller = DecentralizedDOBController(1, omega_n ** 2, 2.0 * omega_n, omega_r,
+                                            inertia_estimate, period)
+    return sl.sampled_loop_matrix(sl.rest_linearization(plant, [0.0]), controller)
+
+
+def test_sampled_servo_loop_separates_observer_pole_one_minus_kr_ts():
+    # With M̂ = M the residual r = v − q̇ obeys r+ = (1 − Kr·Ts) r on its own, and the robot
+    # follows the sampled P-D loop x+ = (Ad + Bd·M·[−Kp, −Kv]) x of a held acceleration:
+    # the loop's poles are those of the two, written here from the plant's exact ZOH model.
+    kp, kv, ts, kr = 400.0, 40.0, 1e-3, 700.0
+    loop = _servo_bank_loop(kr, ts)
+    assert loop.shape == (3, 3)  # [q, q̇, v]: the held torque and the estimate do not act
+    pd = np.array([[1.0 - kp * ts ** 2 / 2, ts - kv * ts ** 2 / 2], [-kp * ts, 1.0 - kv * ts]])
+    expected = np.sort_complex(np.append(np.linalg.eigvals(pd), 1.0 - kr * ts))
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(loop)), expected, atol=1e-9)
+    # The paper's limit: the observer pole leaves the unit circle at Kr·Ts = 2.
+    assert sl.spectral_radius(_servo_bank_loop(kr, 1.9 / kr)) < 1.0
+    assert sl.spectral_radius(_servo_bank_loop(kr, 2.1 / kr)) > 1.0
+    limit = sl.max_stable_period(lambda t: sl.spectral_radius(_servo_bank_loop(kr, t)))
+    assert limit == pytest.approx(2.0 / kr, rel=2e-3)
+    # P-D alone: the model velocity does not act, the loop is [q, q̇].
+    assert _servo_bank_loop(0.0, ts).shape == (2, 2)
+
+
+def test_sampled_loop_rejects_a_plant_and_controller_of_different_sizes():
+    with pytest.raises(ValueError, match="does not match"):
+        sl.sampled_loop_matrix(sl.rest_linearization(make_servo_plant(0.05), [0.0]),
+                               DecentralizedDOBController(2, KP, KD, KR, MHAT, TS))
+
+
+def test_dob_block_schemes_are_in_the_catalog_and_wired_as_figs_7_8():
+    names = {"dob_fig3_siso_pd_observer", "dob_fig3_siso_pd_alone",
+             "dob_fig7_puma_pd_observer", "dob_fig8_puma_pd_gravity"}
+    assert names <= set(SCHEMES.ids())
+    assert {SCHEMES.get(n).document for n in names} == {"003"}
+    gravity = SCHEMES.get("dob_fig8_puma_pd_gravity").build()
+    assert isinstance(gravity, Scheme)
+    c = _connections(gravity.diagram)
+    # τ̂_d = g(q_d): the nominal model fed the desired state, into the bank's a-priori input.
+    assert c[("gravity_feedforward", "estimated_state")] == ("rectangle_trajectory",
+                                                             "desired_state")
+    assert c[("pd_controller_bank", "torque_feedforward")] == ("gravity_feedforward",
+                                                               "generalized_force")
+    assert c[("pd_controller_bank", "desired_acceleration")] == ("rectangle_trajectory",
+                                                                 "desired_acceleration")
+    assert c[("puma560", "actuation")] == ("pd_controller_bank", "actuation")
+    assert c[("pd_controller_bank", "estimated_state")] == ("puma560", "state")
+    assert gravity.models  # the feed-forward's model plant is kept alive
+    c = _connections(SCHEMES.get("dob_fig7_puma_pd_observer").build().diagram)
+    assert c[("puma560", "actuation")] == ("pd_observer_bank", "actuation")
+    assert not any(dst == "gravity_feedforward" for dst, _ in c)
+    assert ("pd_observer_bank", "torque_feedforward") not in c
