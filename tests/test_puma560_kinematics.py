@@ -403,7 +403,7 @@ def test_ikine_numeric_near_wrist_singularity_reports_are_consistent():
         q[4] = rng.choice([0.0, 1e-9, -1e-6])
         T = kin.fkine(q)
         res = kin.ikine_numeric(T, q + rng.normal(0.0, 0.05, 6))
-        err = kin._pose_error(T, kin.fkine(res.q))
+        err = kin.pose_error(T, kin.fkine(res.q))
         assert res.residual == pytest.approx(np.linalg.norm(err), rel=1e-9, abs=1e-15)
         if res.success:
             assert res.reason == "converged" and res.residual <= 1e-10

@@ -129,7 +129,7 @@ def test_numerical_ik_pose_error_uses_the_same_orientation_error():
     rng = np.random.default_rng(7)
     for _ in range(5):
         T_goal, T = kin.fkine(rng.uniform(-1, 1, 6)), kin.fkine(rng.uniform(-1, 1, 6))
-        e = kin._pose_error(T_goal, T)
+        e = kin.pose_error(T_goal, T)
         np.testing.assert_allclose(e[:3], T_goal[:3, 3] - T[:3, 3])
         np.testing.assert_allclose(e[3:], Rotation.from_matrix(T_goal[:3, :3] @ T[:3, :3].T).as_rotvec(),
                                    atol=1e-13)
