@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from pydrake.math import RollPitchYaw
 
+from drake_robctl.kinematics.stewart_ik_system import StewartInverseKinematicsSystem
 from drake_robctl.kinematics.stewart import (
-    INCH, SPBM_GEOMETRY, StewartGeometry, StewartInverseKinematicsSystem, angular_velocity,
+    INCH, SPBM_GEOMETRY, StewartGeometry, angular_velocity,
     forward_kinematics, fk_residual_and_jacobian, generalized_force_from_wrench,
     inverse_kinematics, leg_accelerations, leg_forces_for_generalized_force, leg_rates,
     leg_vectors, modified_jacobian, modified_jacobian_inverse, pose_from_inches,

@@ -25,7 +25,8 @@ from pydrake.geometry import MeshcatVisualizer
 
 from ..controllers.mrac import MRACLegController, adaptation_rates
 from ..controllers.stewart_pd import LegPDController
-from ..kinematics.stewart import INCH, SPBM_GEOMETRY, StewartGeometry, StewartInverseKinematicsSystem
+from ..kinematics.stewart import INCH, SPBM_GEOMETRY, StewartGeometry
+from ..kinematics.stewart_ik_system import StewartInverseKinematicsSystem
 from ..observers.stewart_fk import ForwardKinematicsObserver
 from ..planners.stewart_paths import CirclePath, HoldPath, VerticalPath, make_pose_source
 from ..plants.stewart import (PAYLOAD_MASS, LegLengthSensor, PlatformPoseSensor,
