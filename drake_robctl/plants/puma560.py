@@ -763,3 +763,36 @@ def jacob0_plant(plant: MultibodyPlant, context_or_q) -> np.ndarray:
     J_wv = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV,
                                              flange_frame(plant), np.zeros(3), world, world)
     return np.vstack((J_wv[3:], J_wv[:3]))
+
+
+# --------------------------------------------------------------------------------------------
+# The perturbation of document 001, chapters 2-4
+# --------------------------------------------------------------------------------------------
+def link2_perturbation(mass_scale: float = 1.0, inertia_scale: float = 1.0) -> PumaPerturbation | None:
+    """The perturbation of the simulated Puma used by chapters 2-4: link 2's mass and inertia.
+
+    Parameters
+    ----------
+    mass_scale, inertia_scale : float
+        Factors (> 0) on link 2's mass and central inertia; the report's uncertain Puma is
+        1.2 / 1.3 (:data:`UNCERTAIN_PUMA`).
+
+    Returns
+    -------
+    PumaPerturbation or None
+        ``None`` (the nominal robot) when both factors are 1.
+
+    Raises
+    ------
+    ValueError
+        If a factor is not > 0 (named ``mass_scale`` / ``inertia_scale``).
+    """
+    mass_scale = check_positive("mass_scale", mass_scale)
+    inertia_scale = check_positive("inertia_scale", inertia_scale)
+    if mass_scale == 1.0 and inertia_scale == 1.0:
+        return None
+    return PumaPerturbation(links={2: LinkPerturbation(mass_scale=mass_scale,
+                                                       inertia_scale=inertia_scale)})
+
+
+__all__.append("link2_perturbation")
