@@ -26,7 +26,7 @@ Cases
 ``pd_gravity``
     :class:`~drake_robctl.controllers.PDGravityController` vs Drake's
     ``JointStiffnessController``, regulation from the report's q_init to q_final
-    (constant ``desired_state`` with v_d = 0).  ``JointStiffnessController`` computes
+    (a held ``jtraj`` end point: constant ``desired_state`` with v_d = 0).  ``JointStiffnessController`` computes
     τ = −τ_g(q) − τ_app + Kp(q_d − q) + Kd(v_d − v), where τ_app holds the model's force
     elements, joint damping included; our law does not cancel damping.  So the model given to
     both is the Puma *without* viscous friction: then both compute −τ_g + Kp q̃ − Kd q̇
@@ -52,8 +52,8 @@ Cases
 
 ``ours_blocks`` (inverse dynamics and sliding mode)
     The same laws as this package's block schemes of Figs. 3.2 and 4.2
-    (:func:`~drake_robctl.experiments.joint_control.build_inverse_dynamics_controller_diagram`,
-    :func:`~drake_robctl.experiments.joint_control.build_sliding_mode_controller_diagram`):
+    (:func:`~drake_robctl.schemes.controller_insides.inverse_dynamics_controller_blocks`,
+    :func:`~drake_robctl.schemes.controller_insides.sliding_mode_controller_blocks`):
     Diagrams of Drake's C++ blocks (``InverseDynamics``, ``MatrixGain``, ``Adder``): no Python
     at run time for inverse dynamics; sliding mode adds one small Python block for w(z)
     (:class:`~drake_robctl.controllers.RobustCompensation`).  They are not the
@@ -89,7 +89,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.controllers import InverseDynamics, JointStiffnessController
 from pydrake.systems.controllers import InverseDynamicsController as DrakeInverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder, ConstantVectorSource, Gain, MatrixGain, Multiplexer
+from pydrake.systems.primitives import Adder, Gain, MatrixGain, Multiplexer
 
 from drake_robctl.controllers import (
     InverseDynamicsController,
@@ -97,12 +97,18 @@ from drake_robctl.controllers import (
     SlidingModeController,
     suggest_rho,
 )
-from drake_robctl.experiments.joint_control import (
-    build_inverse_dynamics_controller_diagram,
-    build_sliding_mode_controller_diagram,
-)
-from drake_robctl.planners import jtraj
+from drake_robctl.planners import JointTrajectory, jtraj
 from drake_robctl.plants.puma560 import make_puma560_plant, make_uncertain_puma560_plant
+from drake_robctl.schemes.controller_insides import (
+    inverse_dynamics_controller_blocks,
+    sliding_mode_controller_blocks,
+)
+from drake_robctl.schemes.joint_space import (
+    inverse_dynamics_loop,
+    joint_control_loop,
+    pd_gravity_loop,
+    sliding_mode_loop,
+)
 from drake_robctl.simulation import SimulationSettings
 
 Q_INIT = np.array([0.0, 0.1, 0.0, 0.0, 0.1, 0.0])
@@ -231,7 +237,7 @@ def _controller_ports(controller):
     if hasattr(controller, "get_output_port_actuation"):
         actuation = controller.get_output_port_actuation()
     elif controller.HasOutputPort("actuation"):
-        actuation = controller.GetOutputPort("actuation")     # yardsticks, block schemes
+        actuation = controller.GetOutputPort("actuation")     # yardsticks
     else:
         actuation = controller.get_output_port_control()          # Drake's InverseDynamicsController
     ports = {"estimated_state": [controller.GetInputPort("estimated_state")],
@@ -245,15 +251,36 @@ def _controller_ports(controller):
 # ---------------------------------------------------------------------- diagrams
 @dataclass
 class System:
-    """One closed loop; ``model`` is kept alive here (Drake's C++ controllers hold a reference)."""
+    """A yardstick's closed loop; ``model`` is kept alive here (Drake's C++ controllers hold a
+    reference).  Our variants are :class:`~drake_robctl.schemes.Scheme` objects, which have the
+    same ``diagram`` and ``plant``."""
 
     diagram: object
     plant: object
     model: object
 
 
-def build(case: str, variant: str, time_step: float, rho: float) -> System:
+def _ours(case: str, variant: str, time_step: float, rho: float):
+    """Our closed loop, built by the package's block-scheme builders (no scopes)."""
+    loop = dict(time_step=time_step, log_period=None)
+    if case == "pd_gravity":
+        return pd_gravity_loop(_hold(), KP_PD, KD_PD,
+                               model_plant=make_puma560_plant(viscous_friction=False), **loop)
+    smc = dict(rho=rho, P=1.0, boundary_layer=1e-3)
+    if variant == "ours":
+        if case == "inverse_dynamics":
+            return inverse_dynamics_loop(_trajectory(), KP_ID, KD_ID, **loop)
+        return sliding_mode_loop(_trajectory(), KP_ID, KD_ID, **smc, **loop)
+    model = make_puma560_plant()
+    blocks = (inverse_dynamics_controller_blocks(model, KP_ID, KD_ID) if case == "inverse_dynamics"
+              else sliding_mode_controller_blocks(model, KP_ID, KD_ID, **smc))
+    return joint_control_loop(_trajectory(), blocks.diagram, model_plant=model, **loop)
+
+
+def build(case: str, variant: str, time_step: float, rho: float):
     """The closed loop of one case and controller variant."""
+    if variant in ("ours", "ours_blocks"):
+        return _ours(case, variant, time_step, rho)
     builder = DiagramBuilder()
     plant = builder.AddSystem(make_puma560_plant(time_step))
     # python_callback is the built-in ("drake"), plus one empty Python callback (added below).
@@ -264,39 +291,32 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
             ports = _StatelessPD(model, KP_PD, KD_PD).add_to(builder)
         else:
             controller = {
-                "ours": lambda: PDGravityController(model, KP_PD, KD_PD),
                 "drake": lambda: JointStiffnessController(model, KP_PD * np.ones(N), KD_PD * np.ones(N)),
                 "python_floor": lambda: _PythonFloorPD(model, KP_PD, KD_PD),
             }[controller_variant]()
             ports = _controller_ports(builder.AddSystem(controller))
-        desired = builder.AddSystem(ConstantVectorSource(np.r_[Q_FINAL, np.zeros(N)]))
-        desired_ports = {"desired_state": desired.get_output_port()}
+        trajectory = _hold()
     else:
         model = make_puma560_plant()
         if variant == "stateless_cpp":
             ports = _StatelessInverseDynamics(model, KP_ID, KD_ID).add_to(builder)
         else:
             controller = {
-                ("inverse_dynamics", "ours"): lambda: InverseDynamicsController(model, KP_ID, KD_ID),
-                ("sliding_mode", "ours"): lambda: SlidingModeController(
-                    model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3),
                 ("inverse_dynamics", "python_floor"): lambda: _PythonFloorID(model, KP_ID, KD_ID),
-                ("inverse_dynamics", "ours_blocks"): lambda: build_inverse_dynamics_controller_diagram(
-                    model, KP_ID, KD_ID),
-                ("sliding_mode", "ours_blocks"): lambda: build_sliding_mode_controller_diagram(
-                    model, KP_ID, KD_ID, rho=rho, P=1.0, boundary_layer=1e-3),
             }.get((case, controller_variant), lambda: DrakeInverseDynamicsController(
                 model, KP_ID * np.ones(N), np.zeros(N), KD_ID * np.ones(N), True))()
             ports = _controller_ports(builder.AddSystem(controller))
-        source = builder.AddSystem(_trajectory().to_source())
-        desired_ports = {"desired_state": source.GetOutputPort("desired_state"),
-                         "desired_acceleration": source.GetOutputPort("desired_acceleration")}
+        trajectory = _trajectory()
+    # The same desired signals as our loops (the package's JointTrajectorySource).
+    source = builder.AddSystem(trajectory.to_source())
+    desired_ports = {"desired_state": source.GetOutputPort("desired_state"),
+                     "desired_acceleration": source.GetOutputPort("desired_acceleration")}
     if variant == "python_callback":
         ports = _with_python_callback(builder, ports)
     for port in ports["estimated_state"]:
         builder.Connect(plant.get_state_output_port(), port)
     for name, output in desired_ports.items():
-        for port in ports[name]:
+        for port in ports.get(name, ()):
             builder.Connect(output, port)
     builder.Connect(ports["actuation"], plant.get_actuation_input_port())
     return System(builder.Build(), plant, model)
@@ -304,6 +324,12 @@ def build(case: str, variant: str, time_step: float, rho: float) -> System:
 
 def _trajectory():
     return jtraj(Q_INIT, Q_FINAL, np.linspace(0.0, 2.0, 201))
+
+
+def _hold() -> JointTrajectory:
+    """q_final held (v_d = q̈_d = 0): the regulation task of the PD case."""
+    q = np.vstack([Q_FINAL, Q_FINAL])
+    return JointTrajectory(np.array([0.0, 2.0]), q, np.zeros_like(q), np.zeros_like(q))
 
 
 # ---------------------------------------------------------------------- timing
@@ -316,7 +342,7 @@ class Run:
     x: np.ndarray                # final plant state
 
 
-def time_run(system: System, duration: float) -> Run:
+def time_run(system, duration: float) -> Run:
     """Simulate ``duration`` s from q_init at rest with the report's simulator settings."""
     simulator = Simulator(system.diagram)
     ApplySimulatorConfig(SimulatorConfig(integration_scheme=SETTINGS.integrator,

@@ -12,6 +12,7 @@ from drake_robctl.experiments.registry import get_experiment
 from drake_robctl.experiments.report import build_report
 from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
+from drake_robctl.planners import puma_report_paths as paths
 
 
 def _params(exp_id, **over):
@@ -30,18 +31,19 @@ def test_joint_path_reproduces_workspace_path(kind):
 
 def test_line_is_straight_and_circle_is_round():
     t = np.linspace(0, 1, 51)
-    line = ch1.workspace_path("line", t, _params("ch1-line-q5-0"))
+    p = _params("ch1-line-q5-0")
+    line = paths.workspace_path("line", t, start=p["start"], end=p["end"])
     d = line[-1] - line[0]
     off = np.cross(line - line[0], d) / np.linalg.norm(d)
     assert np.abs(off).max() < 1e-12
     p = _params("ch1-circle-q5-0")
-    circle = ch1.workspace_path("circle", t, p)
+    circle = paths.workspace_path("circle", t, centre=p["centre"], radius=p["radius"])
     np.testing.assert_allclose(np.linalg.norm(circle - np.array(p["centre"]), axis=1), p["radius"])
 
 
 def test_manipulability_zero_at_q5_zero_and_positive_at_q5_pi4():
-    sing = ch1.joint_path_study("line", _params("ch1-line-q5-0", samples=31))["metrics"]
-    good = ch1.joint_path_study("line", _params("ch1-line-q5-pi4", samples=31))["metrics"]
+    sing, good = (ch1.joint_path_metrics(ch1.joint_path_study("line", _params(exp_id, samples=31)))
+                  for exp_id in ("ch1-line-q5-0", "ch1-line-q5-pi4"))
     assert sing["max_manipulability"] < 1e-12
     assert good["min_manipulability"] > 0.03
 
@@ -75,3 +77,24 @@ def test_ch1_experiments_write_metrics_plots_animation_and_report(tmp_path):
     rows = {r["id"]: r for r in rep.claims}
     assert rows["ch1-manipulability-line"]["holds"] is True
     assert rows["ch1-manipulability-circle"]["holds"] is True
+
+
+def test_chapter1_trajectory_is_the_experiment_path_and_is_cached():
+    """Chapters 2-4 and the pictures track the planner's path: the ch1 experiment's defaults."""
+    params = _params("ch1-line-q5-pi4", samples=21)
+    study = ch1.joint_path_study("line", params)
+    traj = paths.chapter1_trajectory("line", samples=21)
+    np.testing.assert_array_equal(traj.q, study["q"])
+    assert paths.chapter1_trajectory("line", samples=21) is traj
+    flange = kin.fkine(traj.q[-1])[:3, 3]
+    np.testing.assert_allclose(flange, paths.CHAPTER1_LINE["end"], atol=1e-9)
+    with pytest.raises(ValueError, match="kind"):
+        paths.chapter1_trajectory("square")
+
+
+def test_ik_convergence_study_is_public_and_measured_without_files():
+    params = get_experiment("ch1-ik-convergence").resolve({"samples": 21})
+    res = ch1.ik_convergence_study(params)
+    m = ch1.ik_convergence_metrics(res, params)
+    assert m["radial_failures"] == int((~res["radial_success"]).sum()) > 0
+    assert m["radial_first_failure_distance"] <= params["radial_length"]

@@ -13,17 +13,22 @@ import json
 import numpy as np
 import pytest
 
+from drake_robctl.analysis import joint_stability as stability
+from drake_robctl.analysis import joint_tracking as tracking
 from drake_robctl.controllers import InverseDynamicsController, SlidingModeController
 from drake_robctl.experiments import ch3_inverse_dynamics as ch3
 from drake_robctl.experiments import ch4_sliding_mode as ch4
-from drake_robctl.experiments import joint_control as jc
 from drake_robctl.experiments.registry import claims, get_experiment
 from drake_robctl.experiments.runner import run_experiment
-from drake_robctl.experiments.schemes import schemes
 from drake_robctl.planners import JointTrajectory
-from drake_robctl.plants.puma560 import make_puma560_plant
+from drake_robctl.planners.puma_report_paths import Q_FINAL, Q_INIT, chapter3_trajectory
+from drake_robctl.plants.puma560 import link2_perturbation, make_puma560_plant
+from drake_robctl.schemes import simulate_scheme
+from drake_robctl.schemes import controller_insides as insides
+from drake_robctl.schemes import joint_space as js
+from drake_robctl.schemes.catalog import SCHEMES
 
-Q_HOLD = np.array(ch3.Q_FINAL)
+Q_HOLD = np.array(Q_FINAL)
 IDS = ([f"ch2-pd-gravity-{s}" for s in ("case1", "case2", "case3", "90pct")]
        + ["ch3-inverse-dynamics-nominal", "ch3-inverse-dynamics-uncertain"]
        + [f"ch4-sliding-mode-{s}" for s in ("z1", "z1-bl", "z10", "z10-bl")])
@@ -35,37 +40,65 @@ def hold(q, duration=1.0) -> JointTrajectory:
     return JointTrajectory(np.array([0.0, duration]), q, np.zeros_like(q), np.zeros_like(q))
 
 
+def simulate(scheme, duration, initial_state=None):
+    """Joint signals of ``scheme`` simulated from ``initial_state`` (default: on the trajectory)."""
+    logs = simulate_scheme(scheme, duration, context=js.initial_context(scheme, initial_state))
+    return js.joint_signals(logs)
+
+
 def regulate(kp, kd, duration, gamma=1.0, offset=0.01):
     """PD + gravity from q_d − offset at rest to the constant q_d."""
-    system = jc.build_pd_gravity_diagram(hold(Q_HOLD), kp, kd, gravity_compensation=gamma,
-                                         log_period=0.01)
-    run = jc.simulate_joint_control(system, duration,
-                                    initial_state=np.r_[Q_HOLD - offset, np.zeros(6)])
-    return system, run
+    scheme = js.pd_gravity_loop(hold(Q_HOLD), kp, kd, gravity_compensation=gamma, log_period=0.01)
+    return scheme, simulate(scheme, duration, np.r_[Q_HOLD - offset, np.zeros(6)])
+
+
+def connections(diagram) -> set:
+    """The diagram's wires as ``((source block, output port), (destination block, input port))``."""
+    return {((src.get_name(), src.get_output_port(int(o)).get_name()),
+             (dst.get_name(), dst.get_input_port(int(i)).get_name()))
+            for (dst, i), (src, o) in diagram.connection_map().items()}
 
 
 # ---------------------------------------------------------------------- builders
 def test_loop_blocks_are_named_and_wired_like_the_report_figure():
-    traj = ch3.chapter3_trajectory()
-    system = jc.build_sliding_mode_diagram(traj, 400.0, 20.0, rho=1.0, period=1e-3)
-    names = {s.get_name() for s in system.diagram.GetSystems()}
+    """Fig. 4.1: trajectory → controller → Puma, the Puma's state fed back, five scopes."""
+    scheme = js.sliding_mode_loop(chapter3_trajectory(), 400.0, 20.0, rho=1.0, period=1e-3)
+    names = {s.get_name() for s in scheme.diagram.GetSystems()}
     assert names == {"joint_trajectory", "sliding_mode_controller", "puma560", "state_log",
-                     "desired_state_log", "actuation_log", "sliding_variable_log", "lyapunov_log"}
-    pd = jc.build_pd_gravity_diagram(traj, 100.0, 40.0)
-    assert pd.sliding_variable_log is None and pd.lyapunov_log is None
-    assert pd.controller.get_name() == "pd_gravity_controller"
-    # controller state feedback: the plant's state drives the controller's estimated_state
-    graph = system.diagram.GetGraphvizString()
-    assert "sliding_mode_controller" in graph and "puma560" in graph
+                     "desired_state_log", "actuation_log", "sliding_variable_log",
+                     "lyapunov_value_log"}
+    plant_state = scheme.plant.get_state_output_port().get_name()
+    wires = connections(scheme.diagram)
+    controller = "sliding_mode_controller"
+    assert {(("joint_trajectory", "desired_state"), (controller, "desired_state")),
+            (("joint_trajectory", "desired_acceleration"), (controller, "desired_acceleration")),
+            ((controller, "actuation"), ("puma560", "actuation")),
+            (("puma560", plant_state), (controller, "estimated_state")),          # feedback
+            (("puma560", plant_state), ("state_log", "data")),
+            ((controller, "sliding_variable"), ("sliding_variable_log", "data")),
+            ((controller, "lyapunov_value"), ("lyapunov_value_log", "data"))} <= wires
+    assert len(wires) == 9
+    assert set(scheme.scopes) == {"state", "desired_state", "actuation", "sliding_variable",
+                                  "lyapunov_value"}
+    pd = js.pd_gravity_loop(chapter3_trajectory(), 100.0, 40.0)
+    assert set(pd.scopes) == {"state", "desired_state", "actuation"}
+    assert pd.blocks["controller"].get_name() == "pd_gravity_controller"
+    # PD + gravity has no desired-acceleration input: the source's q̈_d stays unconnected
+    assert not any(src == ("joint_trajectory", "desired_acceleration")
+                   for src, _ in connections(pd.diagram))
 
 
 def test_simulated_robot_is_perturbed_while_the_controller_model_stays_nominal():
-    system = jc.build_inverse_dynamics_diagram(ch3.chapter3_trajectory(), 400.0, 20.0,
-                                               perturbation=jc.link2_perturbation(1.5, 0.5))
+    scheme = js.inverse_dynamics_loop(chapter3_trajectory(), 400.0, 20.0,
+                                      perturbation=link2_perturbation(1.5, 0.5))
     nominal = make_puma560_plant().GetBodyByName("link2").default_mass()
-    assert system.model_plant.GetBodyByName("link2").default_mass() == pytest.approx(nominal)
-    assert system.plant.GetBodyByName("link2").default_mass() == pytest.approx(1.5 * nominal)
-    assert jc.link2_perturbation(1.0, 1.0) is None
+    model = scheme.blocks["controller"].model_plant
+    assert model in scheme.models
+    assert model.GetBodyByName("link2").default_mass() == pytest.approx(nominal)
+    assert scheme.plant.GetBodyByName("link2").default_mass() == pytest.approx(1.5 * nominal)
+    assert link2_perturbation(1.0, 1.0) is None
+    with pytest.raises(ValueError, match="mass_scale"):
+        link2_perturbation(0.0, 1.0)
     for exp_id in IDS:
         exp = get_experiment(exp_id)
         for name in ("link2_mass_scale", "link2_inertia_scale", "kp", "kd", "duration", "period"):
@@ -74,17 +107,40 @@ def test_simulated_robot_is_perturbed_while_the_controller_model_stays_nominal()
     assert (uncertain["link2_mass_scale"], uncertain["link2_inertia_scale"]) == (1.2, 1.3)
 
 
+def test_loop_starts_on_the_trajectory_and_a_sampled_hold_at_the_law():
+    """Bumpless start: at t = 0 the held torque of a 1 ms controller is its law's value."""
+    traj = chapter3_trajectory()
+    scheme = js.inverse_dynamics_loop(traj, 400.0, 20.0, period=1e-3)
+    context = scheme.create_context()
+    q0, v0, a0 = traj.sample(0.0)
+    x = scheme.plant.GetPositionsAndVelocities(scheme.plant.GetMyContextFromRoot(context))
+    np.testing.assert_array_equal(x, np.r_[q0, v0])
+    # on the trajectory the law is u = M̂(q0) q̈_d(0) + n̂(q0, q̇0); at rest that is ĝ(q0) + M̂ q̈_d
+    model = make_puma560_plant()
+    model_context = model.CreateDefaultContext()
+    model.SetPositionsAndVelocities(model_context, np.r_[q0, v0])
+    expected = (model.CalcMassMatrix(model_context) @ a0
+                - model.CalcGravityGeneralizedForces(model_context))
+    held = scheme.blocks["controller"].get_output_port_actuation().Eval(
+        scheme.blocks["controller"].GetMyContextFromRoot(context))
+    np.testing.assert_allclose(held, expected, rtol=1e-10, atol=1e-9)
+    assert np.abs(held).max() > 1.0                     # gravity: the hold is not zero
+    with pytest.raises(ValueError, match="initial_state"):
+        js.initial_context(scheme, np.zeros(5))
+
+
 @pytest.mark.parametrize("eps", [0.0, 1e-4, 10.0])
 def test_controller_block_diagrams_compute_the_library_laws(eps):
     """Figs. 3.2 and 4.2 drawn from Drake primitives equal the leaf controllers."""
     model = make_puma560_plant()
     rng = np.random.default_rng(3)
-    pairs = [(InverseDynamicsController(model, 400.0, [20.0, 21, 22, 23, 24, 25]),
-              jc.build_inverse_dynamics_controller_diagram(model, 400.0, [20.0, 21, 22, 23, 24, 25]),
+    kd = [20.0, 21, 22, 23, 24, 25]
+    pairs = [(InverseDynamicsController(model, 400.0, kd),
+              insides.inverse_dynamics_controller_blocks(model, 400.0, kd).diagram,
               ("actuation",)),
              (SlidingModeController(model, 400.0, 20.0, rho=2.0, P=3.0, boundary_layer=eps),
-              jc.build_sliding_mode_controller_diagram(model, 400.0, 20.0, rho=2.0, P=3.0,
-                                                       boundary_layer=eps),
+              insides.sliding_mode_controller_blocks(model, 400.0, 20.0, rho=2.0, P=3.0,
+                                                     boundary_layer=eps).diagram,
               ("actuation", "sliding_variable", "lyapunov_value"))]
     inputs = {"estimated_state": np.r_[Q_HOLD, 0.3 * rng.normal(size=6)],
               "desired_state": np.r_[Q_HOLD + 0.01 * rng.normal(size=6), 0.3 * rng.normal(size=6)],
@@ -102,6 +158,20 @@ def test_controller_block_diagrams_compute_the_library_laws(eps):
     assert (np.linalg.norm(z) < eps) == (eps == 10.0)      # inside / outside the layer both tested
 
 
+def test_sliding_mode_blocks_are_wired_like_fig_4_2():
+    """z = DᵀQξ feeds w(z), which enters the outer-loop sum with [Kp Kd]ξ and q̈_d."""
+    scheme = insides.sliding_mode_controller_blocks(make_puma560_plant(), 400.0, 20.0, rho=1.0)
+    assert scheme.plants == {} and len(scheme.models) == 1
+    wires = {(src[0], dst[0]) for src, dst in connections(scheme.diagram)}
+    assert {("negate_state", "state_error"), ("state_error", "pd_gains"),
+            ("state_error", "sliding_variable"), ("state_error", "lyapunov_function"),
+            ("sliding_variable", "robust_compensation"), ("robust_compensation", "outer_loop_sum"),
+            ("pd_gains", "outer_loop_sum"), ("outer_loop_sum", "inverse_dynamics")} == wires
+    ports = {scheme.diagram.get_input_port(i).get_name()
+             for i in range(scheme.diagram.num_input_ports())}
+    assert ports == {"estimated_state", "desired_state", "desired_acceleration"}
+
+
 def test_controller_block_diagrams_close_the_loop_like_the_leaf_controllers():
     """Figs. 3.2 and 4.2 simulated beside the continuous, uncertain Puma move it like the leaves.
 
@@ -110,41 +180,42 @@ def test_controller_block_diagrams_close_the_loop_like_the_leaf_controllers():
     the sliding-mode scheme used to abort the process here.)
     """
     model = make_puma560_plant()
-    trajectory = ch3.chapter3_trajectory()
-    x0 = np.r_[np.array(ch3.Q_INIT) - 0.01, np.zeros(6)]
+    trajectory = chapter3_trajectory()
+    x0 = np.r_[np.array(Q_INIT) - 0.01, np.zeros(6)]
     gains = dict(kp=400.0, kd=20.0)
     smc = dict(rho=5.0, P=1.0, boundary_layer=1e-3)
     pairs = [(InverseDynamicsController(model, **gains),
-              jc.build_inverse_dynamics_controller_diagram(model, **gains)),
+              insides.inverse_dynamics_controller_blocks(model, **gains).diagram),
              (SlidingModeController(model, **gains, **smc),
-              jc.build_sliding_mode_controller_diagram(model, **gains, **smc))]
+              insides.sliding_mode_controller_blocks(model, **gains, **smc).diagram)]
     for leaf, blocks in pairs:
         leaf_run, blocks_run = (
-            jc.simulate_joint_control(
-                jc.build_joint_control_diagram(trajectory, controller, model_plant=model,
-                                               perturbation=jc.link2_perturbation(1.2, 1.3),
-                                               controller_name="controller"),
-                0.3, initial_state=x0)
+            simulate(js.joint_control_loop(trajectory, controller, model_plant=model,
+                                           perturbation=link2_perturbation(1.2, 1.3),
+                                           controller_name="controller"), 0.3, x0)
             for controller in (leaf, blocks))
-        np.testing.assert_allclose(blocks_run.q, leaf_run.q, atol=1e-9)
-        np.testing.assert_allclose(blocks_run.actuation, leaf_run.actuation, rtol=1e-6, atol=1e-6)
-        if leaf_run.sliding_variable is not None:
-            z_norm = np.linalg.norm(leaf_run.sliding_variable, axis=1)
+        np.testing.assert_allclose(blocks_run["q"], leaf_run["q"], atol=1e-9)
+        np.testing.assert_allclose(blocks_run["actuation"], leaf_run["actuation"], rtol=1e-6,
+                                   atol=1e-6)
+        if "sliding_variable" in leaf_run:
+            z_norm = np.linalg.norm(leaf_run["sliding_variable"], axis=1)
             assert (z_norm > smc["boundary_layer"]).any() and (z_norm < smc["boundary_layer"]).any()
-            np.testing.assert_allclose(blocks_run.lyapunov_value, leaf_run.lyapunov_value,
+            np.testing.assert_allclose(blocks_run["lyapunov_value"], leaf_run["lyapunov_value"],
                                        rtol=1e-6, atol=1e-12)
 
 
-def test_every_scheme_of_chapters_2_to_4_is_registered_with_its_figure():
-    figures = {s.name: s.figure for s in schemes()}
+def test_every_scheme_of_chapters_2_to_4_is_in_the_catalog_with_its_figure():
     expected = {"pd_gravity_linear": "001 §2.2", "pd_gravity_circular": "001 §2.3",
                 "inverse_dynamics": "001 Fig. 3.1", "inverse_dynamics_controller": "001 Fig. 3.2",
                 "sliding_mode": "001 Fig. 4.1", "sliding_mode_compensation": "001 Fig. 4.2"}
-    assert {k: figures.get(k) for k in expected} == expected
-    compensation = next(s for s in schemes() if s.name == "sliding_mode_compensation").build()
-    names = {s.get_name() for s in compensation.GetSystems()}
+    assert {k: f"{SCHEMES.get(k).document} {SCHEMES.get(k).figure}" for k in expected} == expected
+    compensation = SCHEMES.get("sliding_mode_compensation").build()
+    names = {s.get_name() for s in compensation.diagram.GetSystems()}
     assert {"state_error", "sliding_variable", "robust_compensation", "outer_loop_sum",
             "inverse_dynamics"} <= names
+    loop = SCHEMES.get("inverse_dynamics").build()
+    assert loop.plant.GetBodyByName("link2").default_mass() == pytest.approx(
+        1.2 * make_puma560_plant().GetBodyByName("link2").default_mass())
 
 
 # ---------------------------------------------------------------------- metrics
@@ -156,16 +227,16 @@ def test_tracking_metrics_on_known_signals():
     q_desired = np.ones((201, 6))
     u = np.zeros((201, 6))
     u[::2, 0] = 1.0                                   # a ±1 square wave: |Δu| = 1 per step
-    m = jc.tracking_metrics(t, q_desired, q_desired - error, u)
+    m = tracking.tracking_metrics(t, q_desired, q_desired - error, u)
     assert m["max_error"] == pytest.approx(0.01)
     assert m["settling_time"] == pytest.approx(np.log(10) / 5, abs=0.01)
     assert m["steady_state_error_j4"] == pytest.approx(-2e-4)
     assert m["final_error_norm"] == pytest.approx(np.hypot(0.01 * np.exp(-10.0), 2e-4))
     assert m["max_torque"] == 1.0
     assert m["torque_total_variation"] == pytest.approx(200 / 2.0)
-    assert set(m) == set(jc.JOINT_METRICS)
-    assert np.isnan(jc.settling_time(t, 2e-3 * np.ones((201, 6))))
-    assert jc.settling_time(t, np.zeros((201, 6))) == 0.0
+    assert set(m) == set(tracking.JOINT_METRICS)
+    assert np.isnan(tracking.settling_time(t, 2e-3 * np.ones((201, 6))))
+    assert tracking.settling_time(t, np.zeros((201, 6))) == 0.0
 
 
 # ---------------------------------------------------------------------- chapter 2
@@ -174,25 +245,26 @@ def test_pd_gravity_zero_steady_state_error_for_all_three_gain_cases():
     settle = {}
     for case, (kp, kd, duration) in {"I": (1.0, 2.0, 70.0), "II": (100.0, 20.0, 4.0),
                                      "III": (100.0, 40.0, 4.0)}.items():
-        system, run = regulate(kp, kd, duration)
-        assert np.abs(run.error[-1]).max() < 1e-4, case
-        settle[case] = jc.settling_time(run.t, run.error, 1e-3)
-        V = jc.pd_gravity_lyapunov(system.plant, run.q, run.v, run.q_desired, kp)
-        assert jc.lyapunov_max_increase(V) < 1e-9, case     # V̇ = -q̇ᵀ(D + Kd)q̇ ≤ 0
+        scheme, run = regulate(kp, kd, duration)
+        assert np.abs(run["error"][-1]).max() < 1e-4, case
+        settle[case] = tracking.settling_time(run["t"], run["error"], 1e-3)
+        V = stability.pd_gravity_lyapunov(scheme.plant, run["q"], run["v"], run["q_desired"], kp)
+        assert stability.lyapunov_max_increase(V) < 1e-9, case     # V̇ = -q̇ᵀ(D + Kd)q̇ ≤ 0
         assert V[-1] < 1e-4 * V[0], case
     assert settle["I"] > 10.0 * max(settle["II"], settle["III"])
     assert settle["I"] > 20.0                         # friction B G² makes case I slow
 
 
 def test_pd_gravity_90_percent_steady_state_error_is_the_gravity_fixed_point():
-    system, run = regulate(100.0, 40.0, 5.0, gamma=0.9)
-    fixed_point = jc.gravity_fixed_point(system.model_plant, Q_HOLD, 100.0, 0.9)
+    scheme, run = regulate(100.0, 40.0, 5.0, gamma=0.9)
+    model = scheme.blocks["controller"].model_plant
+    fixed_point = stability.gravity_fixed_point(model, Q_HOLD, 100.0, 0.9)
     assert np.linalg.norm(fixed_point) > 1e-2
-    assert np.linalg.norm(run.error[-1] - fixed_point) < 0.01 * np.linalg.norm(fixed_point)
+    assert np.linalg.norm(run["error"][-1] - fixed_point) < 0.01 * np.linalg.norm(fixed_point)
     # exact compensation has no fixed-point error; the robot's gravity enters when it differs
-    assert np.abs(jc.gravity_fixed_point(system.model_plant, Q_HOLD, 100.0, 1.0)).max() < 1e-12
-    heavy = make_puma560_plant(perturbation=jc.link2_perturbation(1.2, 1.0))
-    assert np.abs(jc.gravity_fixed_point(system.model_plant, Q_HOLD, 100.0, 1.0, plant=heavy))[1] > 1e-3
+    assert np.abs(stability.gravity_fixed_point(model, Q_HOLD, 100.0, 1.0)).max() < 1e-12
+    heavy = make_puma560_plant(perturbation=link2_perturbation(1.2, 1.0))
+    assert np.abs(stability.gravity_fixed_point(model, Q_HOLD, 100.0, 1.0, plant=heavy))[1] > 1e-3
 
 
 # ---------------------------------------------------------------------- chapter 3
@@ -213,15 +285,19 @@ def test_inverse_dynamics_error_vanishes_on_nominal_model_and_not_on_uncertain(t
 # ---------------------------------------------------------------------- chapter 4
 def _study(exp_id, **over):
     params = get_experiment(exp_id).resolve({"reaching_velocity_error": 0.0} | over)
-    return ch4.sliding_mode_study(params)["metrics"]
+    return ch4.sliding_mode_metrics(ch4.sliding_mode_study(params), params)
+
+
+def _inverse_dynamics_error(duration):
+    params = get_experiment("ch3-inverse-dynamics-uncertain").resolve({"duration": duration})
+    return ch3.inverse_dynamics_metrics(ch3.inverse_dynamics_study(params))["final_error_norm"]
 
 
 def test_sampled_sliding_mode_reduces_the_error_by_the_relay_prediction_not_10x():
     """Measured: at Ts = 1 ms the switching law divides the uncertain-model error of inverse
     dynamics by r = 1 + 2Kd/((Kp + 1) Kp Ts) ≈ 1.25 (the report's ≥ 10× needs Ts ≲ 28 µs);
     with the boundary layer ε = ρ Ts Q22 by 1.125.  Steady state (the slow mode has τ ≈ 4 s)."""
-    params = get_experiment("ch3-inverse-dynamics-uncertain").resolve({"duration": 22.0})
-    id_error = ch3.inverse_dynamics_study(params)["metrics"]["final_error_norm"]
+    id_error = _inverse_dynamics_error(22.0)
     for exp_id, expected in (("ch4-sliding-mode-z1", 1.0 + 2 * 20 / (401 * 400 * 1e-3)),
                              ("ch4-sliding-mode-z1-bl", 1.0 + 20 / (401 * 400 * 1e-3))):
         m = _study(exp_id, duration=22.0, period=1e-3)
@@ -233,8 +309,7 @@ def test_sliding_mode_removes_the_uncertain_model_error_at_the_default_period():
     """At the default 20 µs the sampled relay acts like the continuous law: the residual error
     of inverse dynamics on the uncertain Puma is divided by at least 10 (measured ~40× after
     a 2 s move and 1 s hold, ~18× after 20 s)."""
-    params = get_experiment("ch3-inverse-dynamics-uncertain").resolve({"duration": 3.0})
-    id_error = ch3.inverse_dynamics_study(params)["metrics"]["final_error_norm"]
+    id_error = _inverse_dynamics_error(3.0)
     m = _study("ch4-sliding-mode-z1", duration=3.0)
     assert m["sample_period"] == ch4.DEFAULT_PERIOD and m["predicted_error_reduction"] > 10.0
     assert id_error / m["final_error_norm"] >= 10.0
@@ -272,7 +347,7 @@ def test_every_joint_control_experiment_writes_the_required_metrics(short_runs):
     for exp_id, res in short_runs.items():
         exp = get_experiment(exp_id)
         saved = json.loads((res.out_dir / "metrics.json").read_text())
-        assert set(jc.JOINT_METRICS) | set(exp.metrics) <= set(saved), exp_id
+        assert set(tracking.JOINT_METRICS) | set(exp.metrics) <= set(saved), exp_id
         for key in ("final_error_norm", "max_error", "max_torque", "torque_total_variation"):
             assert saved[key] is not None and np.isfinite(saved[key]), (exp_id, key)
         assert (res.out_dir / "signals.npz").exists()

@@ -33,6 +33,8 @@ from drake_robctl.controllers import (
     suggest_rho,
     uncertainty_eta,
 )
+from drake_robctl.planners import jtraj
+from drake_robctl.plants import puma560
 
 G0 = 9.81
 L1, LC = 0.4, 0.2          # link length, COM distance (both links)
@@ -388,8 +390,6 @@ def test_pd_gravity_arm_regulates_to_goal():
 
 
 # ---------------------------------------------------------------------- Puma 560
-puma560 = pytest.importorskip("drake_robctl.plants.puma560")
-from drake_robctl.planners import jtraj  # noqa: E402
 
 make_puma = puma560.make_puma560_plant
 make_uncertain_puma = puma560.make_uncertain_puma560_plant

@@ -1,6 +1,6 @@
 r"""The two nonlinear blocks of the sliding-mode scheme (document 001, Fig. 4.2) as leaf systems.
 
-:func:`~drake_robctl.experiments.joint_control.build_sliding_mode_controller_diagram` draws
+:func:`~drake_robctl.schemes.controller_insides.sliding_mode_controller_blocks` draws
 the sliding-mode controller from blocks: Drake's linear primitives for ξ, z and y, Drake's
 ``InverseDynamics`` for u, and these two, the Simulink "function" blocks of the figure:
 

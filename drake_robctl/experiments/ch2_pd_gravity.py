@@ -1,7 +1,7 @@
 r"""Chapter 2 of the Puma report: PD control with gravity compensation in joint space.
 
 The report (document 001, ch. 2) drives the Puma 560 along the chapter 1 straight segment
-(:func:`~drake_robctl.experiments.ch1_trajectories.chapter1_trajectory`, wrist at
+(:func:`~drake_robctl.planners.puma_report_paths.chapter1_trajectory`, wrist at
 :math:`q_5 = \pi/4`) with
 
 .. math::
@@ -15,7 +15,8 @@ constant :math:`q_d` and exact compensation the Lyapunov function
 :math:`\dot V = -\dot q^T (D + K_d) \dot q \le 0`, so the error vanishes for any SPD gains;
 with :math:`\gamma < 1` it settles at the fixed point of
 :math:`K_p \tilde q = (1 - \gamma)\, g(q_d - \tilde q)`
-(:func:`~drake_robctl.experiments.joint_control.gravity_fixed_point`).
+(:func:`~drake_robctl.analysis.joint_stability.gravity_fixed_point`).  The loop is
+:func:`~drake_robctl.schemes.joint_space.pd_gravity_loop` (Figs. 2.2-2.3).
 
 Each experiment tracks the path (``trajectory_time``, 10 s as in chapter 1) and then holds
 its end point until ``duration``; the robot starts on the path at rest.  The default
@@ -31,27 +32,24 @@ the logged states and the robot's mass matrix.
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 
-from ..simulation import SimulationSettings
-from .ch1_trajectories import chapter1_trajectory
-from .common import joint_figure, save_puma_animation
-from .joint_control import (
-    JOINT_METRICS,
-    build_pd_gravity_diagram,
+from ..analysis.joint_stability import (
     gravity_fixed_point,
-    link2_perturbation,
     lyapunov_max_increase,
     pd_gravity_lyapunov,
-    simulate_joint_control,
-    tracking_metrics,
 )
-from .registry import Claim, ClaimResult, Experiment, Parameter, register, register_claim
-from .schemes import BlockScheme, register_scheme
+from ..analysis.joint_tracking import JOINT_METRICS, tracking_metrics
+from ..planners.puma_report_paths import CHAPTER1_DURATION, chapter1_trajectory
+from ..plants.puma560 import link2_perturbation
+from ..schemes import simulate_scheme
+from ..schemes.joint_space import joint_signals, pd_gravity_loop
+from ..simulation import SimulationSettings
+from .common import joint_figure, save_puma_animation
+from .registry import Claim, ClaimResult, Parameter, register_claim
+from .skeleton import define_experiment
 
-__all__ = ["pd_gravity_study", "PD_GRAVITY_CASES", "SETTLING_THRESHOLD"]
+__all__ = ["pd_gravity_study", "pd_gravity_metrics", "PD_GRAVITY_CASES", "SETTLING_THRESHOLD"]
 
 #: Settling bound (rad) on the largest joint error.
 SETTLING_THRESHOLD = 1e-3
@@ -65,14 +63,8 @@ PD_GRAVITY_CASES: dict[str, tuple[float, float, float, float, str]] = {
 }
 
 
-@functools.lru_cache(maxsize=8)
-def _path_trajectory(kind: str, trajectory_time: float):
-    # The chapter 1 IK conversion takes ~1.5 s; JointTrajectory is immutable, so share it.
-    return chapter1_trajectory(kind, duration=trajectory_time)
-
-
 def pd_gravity_study(params: dict) -> dict:
-    """Simulate one PD + gravity experiment and compute its metrics.
+    """Simulate one PD + gravity experiment; its Lyapunov function and fixed point.
 
     Parameters
     ----------
@@ -82,64 +74,74 @@ def pd_gravity_study(params: dict) -> dict:
     Returns
     -------
     dict
-        ``run`` (:class:`~drake_robctl.experiments.joint_control.JointControlRun`),
-        ``system``, ``trajectory``, ``hold`` (boolean mask of the hold samples), ``V`` (the
-        Lyapunov function on the hold), ``fixed_point`` (q̃ of the partial-compensation
-        fixed point) and ``metrics``.
+        ``scheme`` (:class:`~drake_robctl.schemes.Scheme`), ``trajectory``, ``run`` (the
+        :func:`~drake_robctl.schemes.joint_space.joint_signals` of the logs), ``hold``
+        (boolean mask of the hold samples), ``V`` (the Lyapunov function on the hold) and
+        ``fixed_point`` (q̃ of the partial-compensation fixed point).
     """
-    traj = _path_trajectory(params["path"], params["trajectory_time"])
-    system = build_pd_gravity_diagram(
+    traj = chapter1_trajectory(params["path"], duration=params["trajectory_time"])
+    scheme = pd_gravity_loop(
         traj, params["kp"], params["kd"], gravity_compensation=params["gravity_compensation"],
         perturbation=link2_perturbation(params["link2_mass_scale"], params["link2_inertia_scale"]),
         period=params["period"], log_period=params["log_period"])
-    run = simulate_joint_control(system, params["duration"],
-                                 settings=SimulationSettings(accuracy=params["accuracy"]))
-    metrics = tracking_metrics(run.t, run.q_desired, run.q, run.actuation,
+    logs = simulate_scheme(scheme, params["duration"],
+                           settings=SimulationSettings(accuracy=params["accuracy"]))
+    run = joint_signals(logs)
+    hold = run["t"] >= traj.end_time
+    V = pd_gravity_lyapunov(scheme.plant, run["q"][hold], run["v"][hold],
+                            run["q_desired"][hold], params["kp"])
+    fixed_point = gravity_fixed_point(scheme.blocks["controller"].model_plant, traj.q[-1],
+                                      params["kp"], params["gravity_compensation"],
+                                      plant=scheme.plant)
+    return {"scheme": scheme, "trajectory": traj, "run": run, "hold": hold, "V": V,
+            "fixed_point": fixed_point}
+
+
+def pd_gravity_metrics(res: dict, params: dict | None = None) -> dict:
+    """Tracking, settling after the motion, the Lyapunov check and the fixed point."""
+    run = res["run"]
+    metrics = tracking_metrics(run["t"], run["q_desired"], run["q"], run["actuation"],
                                threshold=SETTLING_THRESHOLD)
-    t_end = traj.end_time
-    metrics["settling_time_after_motion"] = max(metrics["settling_time"] - t_end, 0.0)
-    hold = run.t >= t_end
-    V = pd_gravity_lyapunov(system.plant, run.q[hold], run.v[hold], run.q_desired[hold],
-                            params["kp"])
+    metrics["settling_time_after_motion"] = max(metrics["settling_time"]
+                                                - res["trajectory"].end_time, 0.0)
+    V = res["V"]
     metrics["lyapunov_max_increase"] = lyapunov_max_increase(V)
     metrics["lyapunov_final_ratio"] = float(V[-1] / V[0]) if V.size and V[0] > 0 else float("nan")
-    fixed_point = gravity_fixed_point(system.model_plant, traj.q[-1], params["kp"],
-                                      params["gravity_compensation"], plant=system.plant)
+    fixed_point = res["fixed_point"]
     fp_norm = float(np.linalg.norm(fixed_point))
     metrics["fixed_point_error_norm"] = fp_norm
     metrics |= {f"fixed_point_error_j{j + 1}": float(e) for j, e in enumerate(fixed_point)}
-    mismatch = float(np.linalg.norm(run.error[-1] - fixed_point))
+    mismatch = float(np.linalg.norm(run["error"][-1] - fixed_point))
     metrics["fixed_point_deviation"] = mismatch
     metrics["fixed_point_relative_deviation"] = mismatch / fp_norm if fp_norm > 0 else float("nan")
-    return {"run": run, "system": system, "trajectory": traj, "hold": hold, "V": V,
-            "fixed_point": fixed_point, "metrics": metrics}
+    return metrics
 
 
 def _plot(ctx, res: dict, label: str) -> None:
     import matplotlib.pyplot as plt
 
     run, hold = res["run"], res["hold"]
-    ctx.save_figure(joint_figure(run.t, [run.q, run.q_desired], ylabel="joint position (rad)",
+    t, error = run["t"], run["error"]
+    ctx.save_figure(joint_figure(t, [run["q"], run["q_desired"]], ylabel="joint position (rad)",
                                  title=f"joint evolution, {label}", legend=["actual", "desired"]),
                     "joints", "Joint evolution: actual (solid) and desired (dashed) "
                     "(report Figs. 2.1/2.3/2.5/2.7)")
-    fig = joint_figure(run.t, [run.error], ylabel="position error q_d − q (rad)",
-                       title=f"error, {label}")
+    fig = joint_figure(t, [error], ylabel="position error q_d − q (rad)", title=f"error, {label}")
     fig.axes[0].axvline(res["trajectory"].end_time, color="k", lw=0.8, ls=":")
     ctx.save_figure(fig, "error", "Position error; the dotted line is the end of the motion "
                     "(report Figs. 2.2/2.4/2.6/2.8)")
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    ax.semilogy(run.t, np.maximum(np.abs(run.error).max(axis=1), 1e-16))
+    ax.semilogy(t, np.maximum(np.abs(error).max(axis=1), 1e-16))
     ax.axhline(SETTLING_THRESHOLD, color="k", lw=0.8, ls="--", label="1e-3 rad")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("max |q_d − q| (rad)")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     ctx.save_figure(fig, "error_log", "Largest joint error on a log scale (settling)")
-    ctx.save_figure(joint_figure(run.t, [run.actuation], ylabel="torque (N·m)",
+    ctx.save_figure(joint_figure(t, [run["actuation"]], ylabel="torque (N·m)",
                                  title=f"torque, {label}"), "torque", "Joint torques")
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    ax.semilogy(run.t[hold], np.maximum(res["V"], 1e-300))
+    ax.semilogy(t[hold], np.maximum(res["V"], 1e-300))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("V = ½q̇ᵀMq̇ + ½q̃ᵀKpq̃ (J)")
     ax.set_title("Lyapunov function while the end point is held (constant q_d)")
@@ -147,28 +149,26 @@ def _plot(ctx, res: dict, label: str) -> None:
     ctx.save_figure(fig, "lyapunov", "Lyapunov function during the hold: it never increases")
 
 
+def _record(res: dict, params: dict, ctx) -> None:
+    run = res["run"]
+    t, q = run["t"], run["q"]
+    ctx.save_signals("signals", t=t, q=q, v=run["v"], q_desired=run["q_desired"],
+                     actuation=run["actuation"], lyapunov_hold=res["V"],
+                     fixed_point=res["fixed_point"])
+    step = max(1, int(round(0.04 / params["log_period"])))
+    save_puma_animation(ctx, t[::step], q[::step],
+                        perturbation=link2_perturbation(params["link2_mass_scale"],
+                                                        params["link2_inertia_scale"]))
+
+
 def _experiment(suffix: str):
     kp, kd, gamma, duration, section = PD_GRAVITY_CASES[suffix]
     label = section.split("(")[1].rstrip(")")
-
-    def run(params, ctx):
-        res = pd_gravity_study(params)
-        r = res["run"]
-        ctx.save_signals("signals", t=r.t, q=r.q, v=r.v, q_desired=r.q_desired,
-                         actuation=r.actuation, lyapunov_hold=res["V"],
-                         fixed_point=res["fixed_point"])
-        if ctx.plots:
-            _plot(ctx, res, label)
-        step = max(1, int(round(0.04 / params["log_period"])))
-        save_puma_animation(ctx, r.t[::step], r.q[::step],
-                            perturbation=link2_perturbation(params["link2_mass_scale"],
-                                                            params["link2_inertia_scale"]))
-        return res["metrics"]
-
     parameters = (
         Parameter("duration", duration, "s", "simulated time: the path, then its end point held",
                   low=1e-3),
-        Parameter("trajectory_time", 10.0, "s", "time to travel the chapter 1 path", low=1e-3),
+        Parameter("trajectory_time", CHAPTER1_DURATION, "s", "time to travel the chapter 1 path",
+                  low=1e-3),
         Parameter("path", "line", "", "chapter 1 path tracked", choices=("line", "circle")),
         Parameter("kp", kp, "N·m/rad", "proportional gain Kp = kp·I", low=1e-9),
         Parameter("kd", kd, "N·m·s/rad", "derivative gain Kd = kd·I", low=1e-9),
@@ -182,7 +182,7 @@ def _experiment(suffix: str):
         Parameter("log_period", 0.01, "s", "scope sample period", low=1e-6),
         Parameter("accuracy", 1e-6, "", "integrator target accuracy", low=1e-12, high=1e-1),
     )
-    return register(Experiment(
+    return define_experiment(
         id=f"ch2-pd-gravity-{suffix}",
         title=f"PD + gravity compensation, {label}: Kp = {kp:g}·I, Kd = {kd:g}·I"
               + ("" if gamma == 1.0 else f", {gamma:.0%} gravity compensation"),
@@ -191,9 +191,10 @@ def _experiment(suffix: str):
                      "u = γ ĝ(q) + Kp q̃ − Kd q̇ (model: nominal Puma), then holding its end "
                      "point; error, settling to 1e-3 rad (largest joint error), torques, the "
                      "Lyapunov function during the hold and the partial-compensation fixed point."),
-        parameters=parameters, run=run,
+        parameters=parameters, study=pd_gravity_study, measure=pd_gravity_metrics,
+        figures=lambda res, params, ctx: _plot(ctx, res, label), record=_record,
         metrics=JOINT_METRICS + ("settling_time_after_motion", "lyapunov_max_increase",
-                                 "fixed_point_error_norm", "fixed_point_relative_deviation")))
+                                 "fixed_point_error_norm", "fixed_point_relative_deviation"))
 
 
 for _suffix in PD_GRAVITY_CASES:
@@ -247,18 +248,3 @@ register_claim(Claim(
     paper_value="V̇ ≤ 0 (theory)",
     experiments=tuple(f"ch2-pd-gravity-case{i}" for i in (1, 2, 3)),
     evaluate=_judge_lyapunov))
-
-
-# ---------------------------------------------------------------------- block schemes
-def _scheme(kind: str, name: str):
-    def build():
-        return build_pd_gravity_diagram(_path_trajectory(kind, 10.0), 100.0, 40.0, name=name).diagram
-    return build
-
-
-register_scheme(BlockScheme(
-    "pd_gravity_linear", "001 §2.2", "PD + gravity compensation tracking the straight segment "
-    "(Simulink Scheme Linear trajectory)", _scheme("line", "pd_gravity_linear"), max_depth=1))
-register_scheme(BlockScheme(
-    "pd_gravity_circular", "001 §2.3", "PD + gravity compensation tracking the circle "
-    "(Simulink Scheme Circular trajectory)", _scheme("circle", "pd_gravity_circular"), max_depth=1))

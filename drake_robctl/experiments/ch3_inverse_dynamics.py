@@ -21,45 +21,33 @@ Choices: the move takes ``trajectory_time`` = 2 s and the end point is then held
 ``duration`` = 20 s (the same run length as chapter 4, whose slowest mode needs it); the
 controller is sampled at 1 ms with a zero-order hold (``period``; 0 gives the continuous
 law), the same setting as the chapter 4 sliding-mode controller so that the two compare.
+
+The loop is :func:`~drake_robctl.schemes.joint_space.inverse_dynamics_loop` (Fig. 3.1); the
+move :func:`~drake_robctl.planners.puma_report_paths.chapter3_trajectory`; the predicted
+residual error
+:func:`~drake_robctl.analysis.joint_stability.inverse_dynamics_steady_state_error`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..planners import JointTrajectory, jtraj
-from ..plants.puma560 import make_puma560_plant
+from ..analysis.joint_stability import inverse_dynamics_steady_state_error
+from ..analysis.joint_tracking import JOINT_METRICS, tracking_metrics
+from ..planners.puma_report_paths import Q_FINAL, Q_INIT, chapter3_trajectory
+from ..plants.puma560 import link2_perturbation
+from ..schemes import simulate_scheme
+from ..schemes.joint_space import inverse_dynamics_loop, joint_signals
 from ..simulation import SimulationSettings
-from ..validation import as_gain_matrix
 from .common import joint_figure, save_puma_animation
-from .joint_control import (
-    JOINT_METRICS,
-    build_inverse_dynamics_controller_diagram,
-    build_inverse_dynamics_diagram,
-    link2_perturbation,
-    simulate_joint_control,
-    tracking_metrics,
-)
-from .registry import Claim, ClaimResult, Experiment, Parameter, register, register_claim
-from .schemes import BlockScheme, register_scheme
+from .registry import Claim, ClaimResult, Parameter, register_claim
+from .skeleton import define_experiment
 
-__all__ = ["Q_INIT", "Q_FINAL", "chapter3_trajectory", "inverse_dynamics_study",
-           "inverse_dynamics_steady_state_error", "move_parameters", "plot_tracking",
-           "SETTLING_THRESHOLD"]
+__all__ = ["inverse_dynamics_study", "inverse_dynamics_metrics", "move_parameters",
+           "plot_tracking", "record_tracking", "SETTLING_THRESHOLD"]
 
-#: The report's start and end configurations (rad).
-Q_INIT = (0.0, 0.1, 0.0, 0.0, 0.1, 0.0)
-Q_FINAL = (0.2, 0.3, 0.1, 0.4, 0.25, 0.35)
 #: Settling bound (rad) on the largest joint error.
 SETTLING_THRESHOLD = 1e-3
-#: Samples of the jtraj (its interpolant is the exact quintic; samples serve plots and ρ).
-TRAJECTORY_SAMPLES = 201
-
-
-def chapter3_trajectory(q_init=Q_INIT, q_final=Q_FINAL, trajectory_time: float = 2.0) -> JointTrajectory:
-    """The report's ``jtraj`` move from ``q_init`` to ``q_final`` in ``trajectory_time`` s."""
-    return jtraj(np.asarray(q_init, float), np.asarray(q_final, float),
-                 np.linspace(0.0, trajectory_time, TRAJECTORY_SAMPLES))
 
 
 def move_parameters(*, duration: float, link2_mass_scale: float, link2_inertia_scale: float,
@@ -84,91 +72,68 @@ def move_parameters(*, duration: float, link2_mass_scale: float, link2_inertia_s
     )
 
 
-def inverse_dynamics_steady_state_error(model_plant, plant, q_desired, kp) -> np.ndarray:
-    r"""Steady-state error of inverse dynamics with a model mismatch, to first order.
-
-    At rest on a held :math:`q_d` the robot needs :math:`u = g(q)` and the controller gives
-    :math:`u = \hat M(q) K_p \tilde q + \hat g(q)`, so
-
-    .. math::
-
-        \tilde q_\infty \approx K_p^{-1} \hat M(q_d)^{-1} \big(g(q_d) - \hat g(q_d)\big)
-
-    (evaluated at :math:`q_d` instead of :math:`q_d - \tilde q_\infty`).
-
-    Parameters
-    ----------
-    model_plant, plant : MultibodyPlant
-        The controller's model (:math:`\hat M, \hat g`) and the robot (:math:`g`).
-    q_desired : array_like (n,)
-        Held configuration.
-    kp : float or array_like
-        Outer-loop proportional gain.
-    """
-    n = plant.num_positions()
-    q = np.asarray(q_desired, float)
-    model_context, robot_context = model_plant.CreateDefaultContext(), plant.CreateDefaultContext()
-    model_plant.SetPositions(model_context, q)
-    plant.SetPositions(robot_context, q)
-    mismatch = (model_plant.CalcGravityGeneralizedForces(model_context)
-                - plant.CalcGravityGeneralizedForces(robot_context))          # g - ĝ
-    kp = as_gain_matrix("kp", kp, n)
-    return np.linalg.solve(kp, np.linalg.solve(model_plant.CalcMassMatrix(model_context), mismatch))
-
-
 def inverse_dynamics_study(params: dict) -> dict:
-    """Simulate one inverse-dynamics experiment and compute its metrics.
+    """Simulate one inverse-dynamics experiment and predict its residual error.
 
     Returns
     -------
     dict
-        ``run``, ``system``, ``trajectory`` and ``metrics``.
+        ``scheme``, ``trajectory``, ``run`` (:func:`~drake_robctl.schemes.joint_space.joint_signals`
+        of the logs) and
+        ``predicted`` (q̃∞ of
+        :func:`~drake_robctl.analysis.joint_stability.inverse_dynamics_steady_state_error`).
     """
     traj = chapter3_trajectory(params["q_init"], params["q_final"], params["trajectory_time"])
-    system = build_inverse_dynamics_diagram(
+    scheme = inverse_dynamics_loop(
         traj, params["kp"], params["kd"],
         perturbation=link2_perturbation(params["link2_mass_scale"], params["link2_inertia_scale"]),
         period=params["period"], log_period=params["log_period"])
-    run = simulate_joint_control(system, params["duration"],
-                                 settings=SimulationSettings(accuracy=params["accuracy"]))
-    metrics = tracking_metrics(run.t, run.q_desired, run.q, run.actuation,
+    logs = simulate_scheme(scheme, params["duration"],
+                           settings=SimulationSettings(accuracy=params["accuracy"]))
+    predicted = inverse_dynamics_steady_state_error(scheme.blocks["controller"].model_plant,
+                                                    scheme.plant, traj.q[-1], params["kp"])
+    return {"scheme": scheme, "trajectory": traj, "run": joint_signals(logs),
+            "predicted": predicted}
+
+
+def inverse_dynamics_metrics(res: dict, params: dict | None = None) -> dict:
+    """Tracking metrics, the error during the motion and the predicted residual error."""
+    run = res["run"]
+    metrics = tracking_metrics(run["t"], run["q_desired"], run["q"], run["actuation"],
                                threshold=SETTLING_THRESHOLD)
-    moving = run.t <= traj.end_time
-    metrics["max_error_during_motion"] = float(np.abs(run.error[moving]).max())
-    predicted = inverse_dynamics_steady_state_error(system.model_plant, system.plant, traj.q[-1],
-                                                    params["kp"])
-    metrics["predicted_steady_state_error_norm"] = float(np.linalg.norm(predicted))
-    return {"run": run, "system": system, "trajectory": traj, "metrics": metrics}
+    moving = run["t"] <= res["trajectory"].end_time
+    metrics["max_error_during_motion"] = float(np.abs(run["error"][moving]).max())
+    metrics["predicted_steady_state_error_norm"] = float(np.linalg.norm(res["predicted"]))
+    return metrics
 
 
-def plot_tracking(ctx, run, label: str, figures: str, extra: str = "") -> None:
-    """Joint evolution, error and torque figures of a chapter 3/4 run."""
-    ctx.save_figure(joint_figure(run.t, [run.q, run.q_desired], ylabel="joint position (rad)",
+def plot_tracking(ctx, run: dict, label: str, figures, extra: str = "") -> None:
+    """Joint evolution, error and torque figures of a chapter 3/4 run (its joint signals)."""
+    t = run["t"]
+    ctx.save_figure(joint_figure(t, [run["q"], run["q_desired"]], ylabel="joint position (rad)",
                                  title=f"joint evolution, {label}", legend=["actual", "desired"]),
                     "joints", f"Joint evolution: actual (solid), desired (dashed) ({figures[0]})")
-    ctx.save_figure(joint_figure(run.t, [run.error], ylabel="position error q_d − q (rad)",
+    ctx.save_figure(joint_figure(t, [run["error"]], ylabel="position error q_d − q (rad)",
                                  title=f"position error, {label}"),
                     "error", f"Joint position error ({figures[1]})")
-    ctx.save_figure(joint_figure(run.t, [run.actuation], ylabel="torque (N·m)",
+    ctx.save_figure(joint_figure(t, [run["actuation"]], ylabel="torque (N·m)",
                                  title=f"torque, {label}{extra}"),
                     "torque", f"Joint torques ({figures[2]})")
 
 
-def _experiment(exp_id: str, label: str, mass: float, inertia: float, section: str, figures):
-    def run(params, ctx):
-        res = inverse_dynamics_study(params)
-        r = res["run"]
-        ctx.save_signals("signals", t=r.t, q=r.q, v=r.v, q_desired=r.q_desired,
-                         v_desired=r.v_desired, actuation=r.actuation)
-        if ctx.plots:
-            plot_tracking(ctx, r, label, figures)
-        step = max(1, int(round(0.04 / params["log_period"])))
-        save_puma_animation(ctx, r.t[::step], r.q[::step],
-                            perturbation=link2_perturbation(params["link2_mass_scale"],
-                                                            params["link2_inertia_scale"]))
-        return res["metrics"]
+def record_tracking(ctx, run: dict, params: dict, **extra) -> None:
+    """Signals (``signals.npz``: the run's joint signals and ``extra``) and the animation."""
+    keys = ("t", "q", "v", "q_desired", "v_desired", "actuation", "sliding_variable",
+            "lyapunov_value")
+    ctx.save_signals("signals", **{k: run[k] for k in keys if k in run}, **extra)
+    step = max(1, int(round(0.04 / params["log_period"])))
+    save_puma_animation(ctx, run["t"][::step], run["q"][::step],
+                        perturbation=link2_perturbation(params["link2_mass_scale"],
+                                                        params["link2_inertia_scale"]))
 
-    return register(Experiment(
+
+def _experiment(exp_id: str, label: str, mass: float, inertia: float, section: str, figures):
+    return define_experiment(
         id=exp_id, title=f"inverse dynamics, {label}", source=f"001 {section}",
         description=("Computed torque u = M̂(q)(q̈d + Kd q̃̇ + Kp q̃) + n̂(q, q̇) with the nominal "
                      "Puma as model, Kp = 400·I, Kd = 20·I, along a jtraj from q_init to q_final, "
@@ -176,8 +141,10 @@ def _experiment(exp_id: str, label: str, mass: float, inertia: float, section: s
                      f"scaled by {mass:g} and {inertia:g}."),
         parameters=move_parameters(duration=20.0, link2_mass_scale=mass,
                                    link2_inertia_scale=inertia, period=1e-3),
-        run=run, metrics=JOINT_METRICS + ("max_error_during_motion",
-                                          "predicted_steady_state_error_norm")))
+        study=inverse_dynamics_study, measure=inverse_dynamics_metrics,
+        figures=lambda res, params, ctx: plot_tracking(ctx, res["run"], label, figures),
+        record=lambda res, params, ctx: record_tracking(ctx, res["run"], params),
+        metrics=JOINT_METRICS + ("max_error_during_motion", "predicted_steady_state_error_norm"))
 
 
 _experiment("ch3-inverse-dynamics-nominal", "nominal model", 1.0, 1.0, "§3.3.1",
@@ -208,22 +175,3 @@ register_claim(Claim(
                 "through the coupling, joints 1 and 3 (uncertain link 2)",
     experiments=("ch3-inverse-dynamics-nominal", "ch3-inverse-dynamics-uncertain"),
     evaluate=_judge))
-
-
-# ---------------------------------------------------------------------- block schemes
-def _loop_scheme():
-    return build_inverse_dynamics_diagram(chapter3_trajectory(), 400.0, 20.0,
-                                          perturbation=link2_perturbation(1.2, 1.3)).diagram
-
-
-def _controller_scheme():
-    return build_inverse_dynamics_controller_diagram(make_puma560_plant(), 400.0, 20.0)
-
-
-register_scheme(BlockScheme(
-    "inverse_dynamics", "001 Fig. 3.1", "inverse dynamics control of the (uncertain) Puma along a "
-    "jtraj (Simulink inverse dynamic scheme)", _loop_scheme, max_depth=1))
-register_scheme(BlockScheme(
-    "inverse_dynamics_controller", "001 Fig. 3.2", "inside the inverse dynamics controller: "
-    "y = q̈d + Kp q̃ + Kd q̃̇, u = M̂(q) y + n̂(q, q̇) (Simulink controller inverse dynamic scheme)",
-    _controller_scheme, max_depth=1))

@@ -31,7 +31,7 @@ Choices (documented rules, never tuned to a claim)
   longest round period inside that bound; ``--set period=1e-3`` shows the 1 ms behaviour.
 * **ε** (``boundary_layer_scale`` κ = 1 in the ``-bl`` experiments, or an explicit
   ``boundary_layer``): :math:`\varepsilon = \kappa\,\rho\,T_s\,\lambda_{max}(Q_{22})`
-  (:func:`switching_band`), the change of z that one sample of the full switching term
+  (:func:`~drake_robctl.analysis.sliding_mode_sampling.switching_band`), the change of z that one sample of the full switching term
   causes (:math:`\Delta\dot{\tilde q} \approx \rho T_s`, :math:`z \approx Q_{21}\tilde q +
   Q_{22}\dot{\tilde q}`).  It is twice the ‖z‖ level at which the switching run chatters, and
   it is the thinnest layer inside which the sampled linear law does not oscillate: inside,
@@ -41,24 +41,13 @@ Choices (documented rules, never tuned to a claim)
 
 What the sampling does to the error
 -----------------------------------
-With :math:`K_p = k_p I`, :math:`K_d = k_d I`, :math:`P = p I`, the blocks of Q are scalar:
-:math:`Q_{21} = p/(2k_p)`, :math:`Q_{22} = p(1 + 1/k_p)/(2k_d)`; the sliding surface z = 0
-is :math:`\dot{\tilde q} = -\tfrac{k_d}{k_p + 1}\tilde q` (time constant
-:math:`(k_p + 1)/k_d \approx 20` s for the report's gains, the same for any p).  Sampled,
-the relay chatters with :math:`\lVert z \rVert \approx \rho T_s Q_{22}/2` and acts on the
-slow part of z like the linear gain :math:`2/(T_s Q_{22})`, which adds the stiffness
-:math:`2 Q_{21}/(T_s Q_{22}) = 2k_d/((k_p + 1) T_s)` to :math:`k_p`.  The steady-state error
-left by the model mismatch (:math:`-K_p^{-1}\eta` under inverse dynamics) is therefore only
-divided by
-
-.. math::
-
-    r = 1 + \frac{\rho\, Q_{21}}{\varepsilon_{eff}\, k_p}, \qquad
-    \varepsilon_{eff} = \max(\varepsilon, \rho T_s Q_{22}/2)
-
-(:func:`predicted_error_reduction`; 1.25 for :math:`k_p = 400`, :math:`k_d = 20`,
-:math:`T_s = 1` ms, whatever ρ and p), which the experiments measure.  Since z scales with
-p, :math:`w = \rho z/\lVert z\rVert` and the ε rule are invariant under P = pI: the Z_1 and
+:mod:`~drake_robctl.analysis.sliding_mode_sampling` derives it: sampled, the relay chatters
+with :math:`\lVert z \rVert \approx \rho T_s Q_{22}/2` and adds the stiffness
+:math:`2k_d/((k_p + 1) T_s)` to :math:`k_p`, so the residual error of inverse dynamics is only
+divided by :math:`r = 1 + \rho Q_{21}/(\varepsilon_{eff} k_p)`
+(:func:`~drake_robctl.analysis.sliding_mode_sampling.predicted_error_reduction`; 1.25 at
+:math:`T_s` = 1 ms), which the experiments measure.  Since z scales with p,
+:math:`w = \rho z/\lVert z\rVert` and the ε rule are invariant under P = pI: the Z_1 and
 Z_10 runs are the same closed loop (they differ only through round-off in the chattering).
 
 Lyapunov function: a *reaching run* of ``reaching_duration`` starts on the trajectory with
@@ -66,32 +55,30 @@ the velocity error :math:`\dot{\tilde q}_i(0) =` ``reaching_velocity_error``; V 
 controller's ``lyapunov_value``) must decrease at every logged step with ‖z‖ above the layer
 :math:`\theta = \max(\varepsilon, \rho T_s \lambda_{max}(Q_{22}))` (below one sample's
 switching step a sampled law cannot act like the continuous one).
+
+The loop is :func:`~drake_robctl.schemes.joint_space.sliding_mode_loop` (Fig. 4.1).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.joint_stability import lyapunov_increase_outside_layer
+from ..analysis.joint_tracking import JOINT_METRICS, torque_total_variation, tracking_metrics
+from ..analysis.sliding_mode_sampling import predicted_error_reduction, switching_band
 from ..controllers import sliding_mode_lyapunov_matrix, suggest_rho
-from ..plants.puma560 import make_puma560_plant
+from ..planners.puma_report_paths import chapter3_trajectory
+from ..plants.puma560 import link2_perturbation, make_puma560_plant
+from ..schemes import simulate_scheme
+from ..schemes.joint_space import initial_context, joint_signals, sliding_mode_loop
 from ..simulation import SimulationSettings
-from .ch3_inverse_dynamics import chapter3_trajectory, move_parameters, plot_tracking
-from .common import joint_figure, save_puma_animation
-from .joint_control import (
-    JOINT_METRICS,
-    build_sliding_mode_controller_diagram,
-    build_sliding_mode_diagram,
-    link2_perturbation,
-    lyapunov_increase_outside_layer,
-    simulate_joint_control,
-    torque_total_variation,
-    tracking_metrics,
-)
-from .registry import Claim, ClaimResult, Experiment, Parameter, register, register_claim
-from .schemes import BlockScheme, register_scheme
+from .ch3_inverse_dynamics import move_parameters, plot_tracking, record_tracking
+from .common import joint_figure
+from .registry import Claim, ClaimResult, Parameter, register_claim
+from .skeleton import define_experiment
 
-__all__ = ["switching_band", "predicted_error_reduction", "design_rho", "sliding_mode_study",
-           "SLIDING_MODE_CASES"]
+__all__ = ["design_rho", "sliding_mode_study", "sliding_mode_metrics", "SLIDING_MODE_CASES",
+           "DEFAULT_PERIOD"]
 
 #: Default controller sample period (s): short enough for the sampled relay to act like the
 #: report's continuous-time law (the error reduction bound r above exceeds 10).
@@ -104,36 +91,6 @@ SLIDING_MODE_CASES: dict[str, tuple[float, float, str, tuple[str, str, str]]] = 
     "z10": (10.0, 0.0, "§4.7 (Z_10 without boundary layer)", ("Fig. 4.9", "Fig. 4.10", "Fig. 4.11")),
     "z10-bl": (10.0, 1.0, "§4.8 (Z_10 with boundary layer)", ("Fig. 4.12", "Fig. 4.13", "Fig. 4.14")),
 }
-
-
-def switching_band(rho: float, period: float, Q: np.ndarray) -> float:
-    r"""Change of the sliding variable caused by one sample of the switching term.
-
-    .. math::
-
-        \delta z = \rho\, T_s\, \lambda_{max}(Q_{22}), \qquad Q_{22} = D^T Q D
-
-    0 for a continuous law (``period = 0``).
-    """
-    n = Q.shape[0] // 2
-    return float(rho * period * np.linalg.eigvalsh(Q[n:, n:]).max())
-
-
-def predicted_error_reduction(kp: float, Q: np.ndarray, rho: float, period: float,
-                              boundary_layer: float) -> float:
-    r"""Predicted steady-state error of inverse dynamics divided by that of sliding mode.
-
-    .. math::
-
-        r = 1 + \frac{\rho\, Q_{21}}{\varepsilon_{eff}\, k_p}, \qquad
-        \varepsilon_{eff} = \max(\varepsilon, \tfrac12 \rho\, T_s Q_{22})
-
-    for scalar gains (``Q21``, ``Q22`` are then multiples of I; their first diagonal entry is
-    used).  Infinite (no residual error) for a continuous switching law.
-    """
-    n = Q.shape[0] // 2
-    eps_eff = max(boundary_layer, 0.5 * rho * period * Q[n, n])
-    return float("inf") if eps_eff == 0.0 else 1.0 + rho * Q[n, 0] / (eps_eff * kp)
 
 
 def design_rho(params: dict, traj, model_plant, plant) -> float:
@@ -158,14 +115,15 @@ def _boundary_layer(params: dict, rho: float, Q: np.ndarray) -> float:
 
 
 def sliding_mode_study(params: dict) -> dict:
-    """Simulate one sliding-mode experiment (main run and reaching run) and its metrics.
+    """Simulate one sliding-mode experiment: the tracking run and the reaching run.
 
     Returns
     -------
     dict
-        ``run`` and ``reaching`` (:class:`~drake_robctl.experiments.joint_control.JointControlRun`),
-        ``system``, ``trajectory``, ``rho``, ``boundary_layer``, ``threshold`` (the layer θ of the
-        Lyapunov check) and ``metrics``.
+        ``scheme``, ``trajectory``, ``rho``, ``boundary_layer``, ``Q``, ``band`` (the
+        switching band), ``threshold`` (the layer θ of the Lyapunov check), ``run`` and
+        ``reaching`` (the :func:`~drake_robctl.schemes.joint_space.joint_signals` of the two
+        runs; ``reaching`` is None when ``reaching_velocity_error`` is 0).
     """
     traj = chapter3_trajectory(params["q_init"], params["q_final"], params["trajectory_time"])
     perturbation = link2_perturbation(params["link2_mass_scale"], params["link2_inertia_scale"])
@@ -175,83 +133,92 @@ def sliding_mode_study(params: dict) -> dict:
     rho = design_rho(params, traj, make_puma560_plant(),
                      make_puma560_plant(perturbation=perturbation))
     eps = _boundary_layer(params, rho, Q)
-    system = build_sliding_mode_diagram(
+    scheme = sliding_mode_loop(
         traj, params["kp"], params["kd"], rho=rho, P=params["P"], boundary_layer=eps,
         perturbation=perturbation, period=params["period"], log_period=params["log_period"])
     settings = SimulationSettings(accuracy=params["accuracy"])
-    run = simulate_joint_control(system, params["duration"], settings=settings)
-
-    metrics = tracking_metrics(run.t, run.q_desired, run.q, run.actuation)
-    hold = run.t >= traj.end_time
-    late = run.t >= traj.end_time + 0.5 * (run.t[-1] - traj.end_time)
-    z_norm = np.linalg.norm(run.sliding_variable, axis=1)
+    run = joint_signals(simulate_scheme(scheme, params["duration"], settings=settings))
     band = switching_band(rho, params["period"], Q)
+    reaching = None
+    if params["reaching_velocity_error"] > 0.0:
+        q0, v0, _ = traj.sample(0.0)
+        x0 = np.concatenate([q0, v0 - params["reaching_velocity_error"]])   # q̃̇(0) = e_v
+        reaching = joint_signals(simulate_scheme(scheme, params["reaching_duration"],
+                                                 context=initial_context(scheme, x0),
+                                                 settings=settings))
+    return {"scheme": scheme, "trajectory": traj, "rho": rho, "boundary_layer": eps, "Q": Q,
+            "band": band, "threshold": max(eps, band), "run": run, "reaching": reaching}
+
+
+def sliding_mode_metrics(res: dict, params: dict) -> dict:
+    """Tracking metrics, the chattering during the hold, the predicted error reduction and
+    the Lyapunov check of the reaching run."""
+    run, traj, rho, eps = res["run"], res["trajectory"], res["rho"], res["boundary_layer"]
+    t = run["t"]
+    metrics = tracking_metrics(t, run["q_desired"], run["q"], run["actuation"])
+    hold = t >= traj.end_time
+    late = t >= traj.end_time + 0.5 * (t[-1] - traj.end_time)
+    z_norm = np.linalg.norm(run["sliding_variable"], axis=1)
     metrics |= {
         "rho": rho,
         "sample_period": params["period"],
         "boundary_layer": eps,
-        "switching_band": band,
-        "predicted_error_reduction": predicted_error_reduction(params["kp"], Q, rho,
+        "switching_band": res["band"],
+        "predicted_error_reduction": predicted_error_reduction(params["kp"], res["Q"], rho,
                                                                params["period"], eps),
         "sliding_variable_hold_level": float(np.median(z_norm[late])) if late.any() else float("nan"),
-        "torque_total_variation_hold": (torque_total_variation(run.t[hold], run.actuation[hold])
+        "torque_total_variation_hold": (torque_total_variation(t[hold], run["actuation"][hold])
                                         if hold.sum() > 1 else float("nan")),
     }
-
-    reaching = None
-    threshold = max(eps, band)
+    threshold = res["threshold"]
     metrics |= {"lyapunov_layer_threshold": threshold, "lyapunov_increase_outside_layer": float("nan"),
                 "lyapunov_reaching_ratio": float("nan"), "reaching_time": float("nan")}
-    if params["reaching_velocity_error"] > 0.0:
-        q0, v0, _ = traj.sample(0.0)
-        x0 = np.concatenate([q0, v0 - params["reaching_velocity_error"]])   # q̃̇(0) = e_v
-        reaching = simulate_joint_control(system, params["reaching_duration"], initial_state=x0,
-                                          settings=settings)
-        rz = np.linalg.norm(reaching.sliding_variable, axis=1)
-        V = reaching.lyapunov_value
+    reaching = res["reaching"]
+    if reaching is not None:
+        rz = np.linalg.norm(reaching["sliding_variable"], axis=1)
+        V = reaching["lyapunov_value"]
         inside = np.flatnonzero(rz <= threshold)
         metrics["lyapunov_increase_outside_layer"] = lyapunov_increase_outside_layer(V, rz, threshold)
         if inside.size:
-            metrics["reaching_time"] = float(reaching.t[inside[0]])
+            metrics["reaching_time"] = float(reaching["t"][inside[0]])
             metrics["lyapunov_reaching_ratio"] = float(V[inside[0]] / V[0])
-    return {"run": run, "reaching": reaching, "system": system, "trajectory": traj, "rho": rho,
-            "boundary_layer": eps, "threshold": threshold, "metrics": metrics}
+    return metrics
 
 
 def _plot(ctx, res: dict, label: str, figures) -> None:
     import matplotlib.pyplot as plt
 
-    run, controller = res["run"], res["system"].controller
+    run, controller = res["run"], res["scheme"].blocks["controller"]
+    t = run["t"]
     plot_tracking(ctx, run, label, tuple(f"report {f}" for f in figures),
                   extra=f", ρ = {res['rho']:.3g}, ε = {res['boundary_layer']:.3g}")
     t_hold = res["trajectory"].end_time
-    window = (run.t >= t_hold + 0.5 * (run.t[-1] - t_hold)) & (
-        run.t <= t_hold + 0.5 * (run.t[-1] - t_hold) + 0.05)
+    window = (t >= t_hold + 0.5 * (t[-1] - t_hold)) & (t <= t_hold + 0.5 * (t[-1] - t_hold) + 0.05)
     if window.sum() > 1:
-        u = run.actuation[window]
-        fig = joint_figure(run.t[window], [u - u.mean(axis=0)], ylabel="u − mean over window (N·m)",
+        u = run["actuation"][window]
+        fig = joint_figure(t[window], [u - u.mean(axis=0)], ylabel="u − mean over window (N·m)",
                            title=f"torque during the hold, 50 ms window, {label}")
         ctx.save_figure(fig, "torque_zoom", "Torque (minus its mean) over 50 ms of the hold: the "
                         "chattering of the sampled switching law, or its absence")
-    w = np.array([controller.robust_term(z) for z in run.sliding_variable])
-    ctx.save_figure(joint_figure(run.t, [w], ylabel="robust term w (rad/s²)",
+    w = np.array([controller.robust_term(z) for z in run["sliding_variable"]])
+    ctx.save_figure(joint_figure(t, [w], ylabel="robust term w (rad/s²)",
                                  title=f"robust term w = ρ z / max(‖z‖, ε), {label}"),
                     "robust_term", "Robust term w(z) at the logged samples (the report's ±ρ switching)")
     fig, axes = plt.subplots(1, 2, figsize=(11.0, 3.6))
     reach = res["reaching"]
     if reach is not None:
         ax = axes[0]
-        ax.semilogy(reach.t, reach.lyapunov_value, label="V = ξᵀQξ")
-        ax.semilogy(reach.t, np.linalg.norm(reach.sliding_variable, axis=1), label="‖z‖")
+        ax.semilogy(reach["t"], reach["lyapunov_value"], label="V = ξᵀQξ")
+        ax.semilogy(reach["t"], np.linalg.norm(reach["sliding_variable"], axis=1), label="‖z‖")
         ax.axhline(res["threshold"], color="k", lw=0.8, ls="--", label="layer θ")
         ax.set_xlabel("time (s)")
         ax.set_title("reaching run (initial velocity error)")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     ax = axes[1]
-    ax.semilogy(run.t, np.maximum(np.linalg.norm(run.sliding_variable, axis=1), 1e-16), lw=0.6,
+    ax.semilogy(t, np.maximum(np.linalg.norm(run["sliding_variable"], axis=1), 1e-16), lw=0.6,
                 label="‖z‖")
-    ax.semilogy(run.t, np.maximum(run.lyapunov_value, 1e-30), lw=0.8, label="V")
+    ax.semilogy(t, np.maximum(run["lyapunov_value"], 1e-30), lw=0.8, label="V")
     ax.axhline(res["threshold"], color="k", lw=0.8, ls="--", label="layer θ")
     ax.set_ylim(bottom=1e-4 * res["threshold"] if res["threshold"] > 0 else 1e-16)
     ax.set_xlabel("time (s)")
@@ -262,29 +229,17 @@ def _plot(ctx, res: dict, label: str, figures) -> None:
     ctx.save_figure(fig, "lyapunov", "V = ξᵀQξ and ‖z‖ (log axes): V decreases outside the layer")
 
 
+def _record(res: dict, params: dict, ctx) -> None:
+    reach = res["reaching"]
+    extra = {} if reach is None else {
+        "reaching_t": reach["t"], "reaching_lyapunov_value": reach["lyapunov_value"],
+        "reaching_sliding_variable": reach["sliding_variable"]}
+    record_tracking(ctx, res["run"], params, **extra)
+
+
 def _experiment(suffix: str):
     p_scale, kappa, section, figures = SLIDING_MODE_CASES[suffix]
     label = section.split("(")[1].rstrip(")")
-
-    def run(params, ctx):
-        res = sliding_mode_study(params)
-        r = res["run"]
-        signals = dict(t=r.t, q=r.q, v=r.v, q_desired=r.q_desired, v_desired=r.v_desired,
-                       actuation=r.actuation, sliding_variable=r.sliding_variable,
-                       lyapunov_value=r.lyapunov_value)
-        if res["reaching"] is not None:
-            signals |= dict(reaching_t=res["reaching"].t,
-                            reaching_lyapunov_value=res["reaching"].lyapunov_value,
-                            reaching_sliding_variable=res["reaching"].sliding_variable)
-        ctx.save_signals("signals", **signals)
-        if ctx.plots:
-            _plot(ctx, res, label, figures)
-        step = max(1, int(round(0.04 / params["log_period"])))
-        save_puma_animation(ctx, r.t[::step], r.q[::step],
-                            perturbation=link2_perturbation(params["link2_mass_scale"],
-                                                            params["link2_inertia_scale"]))
-        return res["metrics"]
-
     # 8 s: the 2 s move and a 6 s hold; at 20 µs the error settles within ~1 s of the hold
     parameters = move_parameters(duration=8.0, link2_mass_scale=1.2, link2_inertia_scale=1.3,
                                  period=DEFAULT_PERIOD) + (
@@ -306,7 +261,7 @@ def _experiment(suffix: str):
                   "reaching run (0: no reaching run)", low=0.0),
         Parameter("reaching_duration", 0.5, "s", "length of the reaching run", low=1e-3),
     )
-    return register(Experiment(
+    return define_experiment(
         id=f"ch4-sliding-mode-{suffix}",
         title=f"robust sliding mode on the uncertain Puma, {label}",
         source=f"001 {section}",
@@ -315,10 +270,11 @@ def _experiment(suffix: str):
                      "+20 % mass, +30 % inertia) along the chapter 3 jtraj; ρ by suggest_rho, "
                      "ε = κ ρ Ts λmax(Q22), controller sampled at 20 µs; a reaching run from a "
                      "velocity error checks that V = ξᵀQξ decreases outside the layer."),
-        parameters=parameters, run=run,
+        parameters=parameters, study=sliding_mode_study, measure=sliding_mode_metrics,
+        figures=lambda res, params, ctx: _plot(ctx, res, label, figures), record=_record,
         metrics=JOINT_METRICS + ("rho", "boundary_layer", "switching_band",
                                  "predicted_error_reduction", "torque_total_variation_hold",
-                                 "lyapunov_increase_outside_layer")))
+                                 "lyapunov_increase_outside_layer"))
 
 
 for _suffix in SLIDING_MODE_CASES:
@@ -384,24 +340,3 @@ register_claim(Claim(
     text="V(ξ) = ξᵀQξ decreases outside the boundary layer (V̇ = −ξᵀPξ + 2zᵀ(η − w) < 0 for "
          "ρ ≥ ‖η‖)",
     paper_value="V̇ < 0 (theory)", experiments=_SMC_IDS, evaluate=_judge_lyapunov))
-
-
-# ---------------------------------------------------------------------- block schemes
-def _loop_scheme():
-    return build_sliding_mode_diagram(chapter3_trajectory(), 400.0, 20.0, rho=1.0, P=1.0,
-                                      perturbation=link2_perturbation(1.2, 1.3),
-                                      period=1e-3).diagram
-
-
-def _compensation_scheme():
-    return build_sliding_mode_controller_diagram(make_puma560_plant(), 400.0, 20.0, rho=1.0,
-                                                 P=1.0, boundary_layer=1e-5)
-
-
-register_scheme(BlockScheme(
-    "sliding_mode", "001 Fig. 4.1", "robust sliding-mode control of the uncertain Puma along a "
-    "jtraj, with scopes of z and V (Simulink robust control scheme)", _loop_scheme, max_depth=1))
-register_scheme(BlockScheme(
-    "sliding_mode_compensation", "001 Fig. 4.2", "inside the sliding-mode controller: "
-    "z = DᵀQξ, robust compensation w(z), y = q̈d + Kp q̃ + Kd q̃̇ + w, u = M̂ y + n̂ "
-    "(Simulink compensation control scheme)", _compensation_scheme, max_depth=1))
