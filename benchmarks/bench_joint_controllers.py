@@ -92,9 +92,6 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Adder, Gain, MatrixGain, Multiplexer
 
 from drake_robctl.controllers import (
-    InverseDynamicsController,
-    PDGravityController,
-    SlidingModeController,
     suggest_rho,
 )
 from drake_robctl.planners import JointTrajectory, jtraj

@@ -173,12 +173,14 @@ def wires(diagram) -> set[tuple[str, str, str, str]]:
 def test_uv_scan_scheme_plays_the_joint_scan_into_the_law_and_the_puma(law):
     jtraj = scan_joint_trajectory(plan_plane_scan(TABLE, 0.2, duration=2.0))
     scheme = build_uv_scan_scheme(jtraj, joint_law=law, kp=400.0, kd=40.0)
-    expected = {("scan_joint_trajectory", "desired_state", law, "desired_state"),
+    expected = {("joint_trajectory", "desired_state", law, "desired_state"),
                 ("puma560", "state", law, "estimated_state"),
                 (law, "actuation", "puma560", "actuation"),
-                ("puma560", "state", "state_log", "data")}
+                ("puma560", "state", "state_log", "data"),
+                ("joint_trajectory", "desired_state", "desired_state_log", "data"),
+                (law, "actuation", "actuation_log", "data")}
     if law == "inverse_dynamics":
-        expected.add(("scan_joint_trajectory", "desired_acceleration", law, "desired_acceleration"))
+        expected.add(("joint_trajectory", "desired_acceleration", law, "desired_acceleration"))
     assert wires(scheme.diagram) == expected
     # the robot starts on the scan: position and velocity of its first sample
     plant = scheme.plant

@@ -42,7 +42,7 @@ from ..validation import as_vector
 from .scheme import Logs, Scheme, SchemeAssembly
 
 __all__ = [
-    "joint_control_loop", "pd_gravity_loop", "inverse_dynamics_loop", "sliding_mode_loop",
+    "add_joint_loop", "joint_control_loop", "pd_gravity_loop", "inverse_dynamics_loop", "sliding_mode_loop",
     "initial_context", "joint_signals", "default_pd_gravity_linear", "default_pd_gravity_circular",
     "default_inverse_dynamics", "default_sliding_mode",
 ]
@@ -60,6 +60,54 @@ def _start(plant, controller, context: Context, initial_state: np.ndarray) -> No
         # (as if the controller had been running), not at zero torque.
         controller_context.SetDiscreteState(
             controller.EvalUniquePeriodicDiscreteUpdate(controller_context))
+
+
+def add_joint_loop(scheme: SchemeAssembly, trajectory: JointTrajectory, controller, plant, *,
+                   log_period: float | None, source_name: str = "joint_trajectory",
+                   controller_name: str | None = None):
+    """Add the trajectory → controller → Puma 560 loop to ``scheme`` (the one place it is wired).
+
+    Blocks ``"trajectory"`` (a :class:`~drake_robctl.planners.JointTrajectorySource`, named
+    ``source_name``), ``"controller"`` and the plant ``"puma560"``; the controller gets
+    ``desired_state`` (and ``desired_acceleration`` when it has that input) from the source and
+    ``estimated_state`` from the plant, whose actuation it drives.  With a ``log_period``, the
+    scopes ``state``, ``desired_state``, ``actuation`` and the controller's optional
+    ``sliding_variable`` / ``lyapunov_value``.  Builders that add blocks of their own (a
+    feed-forward, another scope) call this, then add them, then build.
+
+    Returns
+    -------
+    tuple
+        ``(source, controller, plant)`` as added.
+    """
+    if not isinstance(trajectory, JointTrajectory) or trajectory.n != 6:
+        raise ValueError("trajectory must be a JointTrajectory of the 6 Puma joints")
+    for port in ("estimated_state", "desired_state"):
+        if not controller.HasInputPort(port):
+            raise ValueError(f"controller must have an input port {port!r}")
+    if not controller.HasOutputPort("actuation"):
+        raise ValueError("controller must have an output port 'actuation'")
+    # Trajectory generator (the report's jtraj / chapter 1 block).
+    source = scheme.add("trajectory", trajectory.to_source(), name=source_name)
+    # Controller.
+    controller = scheme.add("controller", controller, name=controller_name or controller.get_name())
+    scheme.connect(source.get_output_port_desired_state(), controller.GetInputPort("desired_state"))
+    if controller.HasInputPort("desired_acceleration"):
+        scheme.connect(source.get_output_port_desired_acceleration(),
+                       controller.GetInputPort("desired_acceleration"))
+    # Robot, and the state feedback.
+    plant = scheme.add_plant("puma560", plant)
+    scheme.connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
+    scheme.connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
+    # Scopes.
+    if log_period is not None:
+        scheme.scope("state", plant.get_state_output_port(), log_period)
+        scheme.scope("desired_state", source.get_output_port_desired_state(), log_period)
+        scheme.scope("actuation", controller.GetOutputPort("actuation"), log_period)
+        for signal in _OPTIONAL_SCOPES:
+            if controller.HasOutputPort(signal):
+                scheme.scope(signal, controller.GetOutputPort(signal), log_period)
+    return source, controller, plant
 
 
 def joint_control_loop(trajectory: JointTrajectory, controller, *, model_plant,
@@ -109,37 +157,12 @@ def joint_control_loop(trajectory: JointTrajectory, controller, *, model_plant,
         If ``trajectory`` is not a 6-joint :class:`JointTrajectory`, ``log_period`` is not
         > 0, or ``controller`` lacks a required port.
     """
-    if not isinstance(trajectory, JointTrajectory) or trajectory.n != 6:
-        raise ValueError("trajectory must be a JointTrajectory of the 6 Puma joints")
-    for port in ("estimated_state", "desired_state"):
-        if not controller.HasInputPort(port):
-            raise ValueError(f"controller must have an input port {port!r}")
-    if not controller.HasOutputPort("actuation"):
-        raise ValueError("controller must have an output port 'actuation'")
-
     scheme = SchemeAssembly(name)
-    # Trajectory generator (the report's jtraj / chapter 1 block).
-    source = scheme.add("trajectory", trajectory.to_source(), name="joint_trajectory")
-    # Controller.
-    controller = scheme.add("controller", controller, name=controller_name or controller.get_name())
     scheme.keep(model_plant)
-    scheme.connect(source.get_output_port_desired_state(), controller.GetInputPort("desired_state"))
-    if controller.HasInputPort("desired_acceleration"):
-        scheme.connect(source.get_output_port_desired_acceleration(),
-                       controller.GetInputPort("desired_acceleration"))
-    # Robot, and the state feedback.
-    plant = scheme.add_plant("puma560", make_puma560_plant(time_step, perturbation=perturbation))
-    scheme.connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
-    scheme.connect(plant.get_state_output_port(), controller.GetInputPort("estimated_state"))
-    # Scopes.
-    if log_period is not None:
-        scheme.scope("state", plant.get_state_output_port(), log_period)
-        scheme.scope("desired_state", source.get_output_port_desired_state(), log_period)
-        scheme.scope("actuation", controller.GetOutputPort("actuation"), log_period)
-        for signal in _OPTIONAL_SCOPES:
-            if controller.HasOutputPort(signal):
-                scheme.scope(signal, controller.GetOutputPort(signal), log_period)
-
+    _, controller, plant = add_joint_loop(
+        scheme, trajectory, controller,
+        make_puma560_plant(time_step, perturbation=perturbation),
+        log_period=log_period, controller_name=controller_name)
     q0, v0, _ = trajectory.sample(0.0)
     x0 = np.concatenate([q0, v0])
     return scheme.build(initialize=lambda context: _start(plant, controller, context, x0),

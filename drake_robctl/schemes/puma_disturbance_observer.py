@@ -24,11 +24,11 @@ from pydrake.systems.framework import Context
 
 from ..controllers.decentralized_dob import DecentralizedDOBController
 from ..planners.rectangle import puma_rectangle
-from ..planners.sources import JointTrajectorySource
 from ..planners.trajectory import JointTrajectory
 from ..plants.puma560 import PumaPerturbation, make_puma560_plant
 from ..simulation import SimulationDivergedError, SimulationSettings
 from ..validation import as_vector, check_positive
+from .joint_space import add_joint_loop
 from .scheme import Logs, Scheme, SchemeAssembly, read_logs, simulate_scheme
 
 __all__ = ["PD_OMEGA_N", "PD_ZETA", "start_inertia_estimate", "puma_pd_observer_bank_scheme",
@@ -134,36 +134,25 @@ def puma_pd_observer_bank_scheme(trajectory: JointTrajectory, *, omega_r: float,
 
     asm = SchemeAssembly("puma_rectangle_" + ("pd_observer" if omega_r > 0.0 else "pd")
                          + ("_gravity" if gravity_feedforward else ""))
-    source = asm.add("trajectory", JointTrajectorySource(trajectory), name="rectangle_trajectory")
     feedforward = None
     if gravity_feedforward:
         model = make_puma560_plant()
         asm.keep(model)
         feedforward = asm.add("gravity_feedforward", InverseDynamics(
             model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-    controller = asm.add(
-        "controller",
+    perturbation = PumaPerturbation(payload_mass=payload_mass) if payload_mass > 0.0 else None
+    source, controller, plant = add_joint_loop(
+        asm, trajectory,
         DecentralizedDOBController(_N, omega_n ** 2, 2.0 * zeta * omega_n, omega_r, m_hat, period,
                                    torque_estimate=gravity_feedforward),
-        name="pd_observer_bank" if omega_r > 0.0 else "pd_controller_bank")
-    perturbation = PumaPerturbation(payload_mass=payload_mass) if payload_mass > 0.0 else None
-    plant = asm.add_plant("puma560", make_puma560_plant(
-        0.0, viscous_friction=viscous_friction, perturbation=perturbation))
-
-    asm.connect(source.get_output_port_desired_state(), controller.get_input_port_desired_state())
-    asm.connect(source.get_output_port_desired_acceleration(),
-                controller.get_input_port_desired_acceleration())
+        make_puma560_plant(0.0, viscous_friction=viscous_friction, perturbation=perturbation),
+        log_period=log_period, source_name="rectangle_trajectory",
+        controller_name="pd_observer_bank" if omega_r > 0.0 else "pd_controller_bank")
     if feedforward is not None:
         asm.connect(source.get_output_port_desired_state(),
                     feedforward.get_input_port_estimated_state())
         asm.connect(feedforward.get_output_port_generalized_force(),
                     controller.get_input_port_torque_feedforward())
-    asm.connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
-    asm.connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
-
-    asm.scope("state", plant.get_state_output_port(), log_period)
-    asm.scope("desired_state", source.get_output_port_desired_state(), log_period)
-    asm.scope("actuation", controller.get_output_port_actuation(), log_period)
     asm.scope("disturbance_estimate", controller.get_output_port_disturbance_estimate(),
               log_period)
 

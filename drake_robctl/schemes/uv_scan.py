@@ -12,16 +12,15 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
-from ..planners.sources import JointTrajectorySource
 from ..planners.trajectory import JointTrajectory
 from ..planners.uv_lamp import CylindricalPatch, PlanarPatch
 from ..planners.uv_scan import plan_plane_scan, scan_joint_trajectory
 from ..plants.puma560 import PumaPerturbation, make_puma560_plant
 from ..validation import check_positive
 from .joint_via_ik import JOINT_LAWS, make_joint_controller
-from .scheme import Scheme, SchemeAssembly
+from .joint_space import joint_control_loop
+from .scheme import Scheme
 
 __all__ = ["TABLE", "TABLE_DISTANCE", "DRUM", "DRUM_DISTANCE", "MARGIN", "SAMPLE_RATE",
            "COVERAGE_RATE", "CONTROL_PERIOD", "OMEGA", "ZETA", "table_scan_joint_trajectory",
@@ -86,9 +85,10 @@ def build_uv_scan_scheme(joint_trajectory: JointTrajectory, *, joint_law: str = 
     Returns
     -------
     Scheme
-        Named ``uv_scan_closed_loop``; blocks ``trajectory``, ``controller``, ``puma560``;
-        scope ``state``; ``initialize`` puts the robot on the trajectory's first sample
-        (position and velocity); ``info``: ``joint_trajectory``, ``log_period``.
+        The loop of :func:`~drake_robctl.schemes.joint_space.joint_control_loop`, named
+        ``uv_scan_closed_loop``: blocks ``trajectory``, ``controller``, ``puma560``; scopes
+        ``state``, ``desired_state``, ``actuation``; ``initialize`` puts the robot on the
+        trajectory's start (position and velocity); ``info``: ``trajectory``, ``log_period``.
 
     Raises
     ------
@@ -99,24 +99,7 @@ def build_uv_scan_scheme(joint_trajectory: JointTrajectory, *, joint_law: str = 
         raise ValueError(f"joint_law must be one of {JOINT_LAWS}, got {joint_law!r}")
     log_period = check_positive("log_period", log_period)
     model = make_puma560_plant(perturbation=model_perturbation)
-    assembly = SchemeAssembly("uv_scan_closed_loop")
-    source = assembly.add("trajectory", JointTrajectorySource(joint_trajectory),
-                          name="scan_joint_trajectory")
-    controller = assembly.add("controller", make_joint_controller(joint_law, model, kp, kd, period=period),
-                              name=joint_law)
-    plant = assembly.add_plant("puma560", make_puma560_plant())
-    assembly.connect(source.get_output_port_desired_state(), controller.get_input_port_desired_state())
-    if joint_law == "inverse_dynamics":
-        assembly.connect(source.get_output_port_desired_acceleration(),
-                         controller.get_input_port_desired_acceleration())
-    assembly.connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
-    assembly.connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
-    assembly.scope("state", plant.get_state_output_port(), log_period)
-    assembly.keep(model)
-    x0 = np.concatenate([joint_trajectory.q[0], joint_trajectory.qd[0]])
-
-    def initialize(context):
-        plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), x0)
-
-    return assembly.build(initialize=initialize, info={"joint_trajectory": joint_trajectory,
-                                                       "log_period": log_period})
+    return joint_control_loop(joint_trajectory,
+                              make_joint_controller(joint_law, model, kp, kd, period=period),
+                              model_plant=model, log_period=log_period,
+                              name="uv_scan_closed_loop", controller_name=joint_law)

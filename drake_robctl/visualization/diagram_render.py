@@ -19,16 +19,26 @@ _ID = re.compile(r"(?<![A-Za-z0-9])(clusters|cluster|s|_)(\d+)")
 
 
 def graphviz_source(diagram: Diagram, *, max_depth: int = 1) -> str:
-    """``diagram.GetGraphvizString(max_depth)`` with the system ids renumbered 1, 2, ... in
-    order of appearance, so that a picture depends only on the scheme, not on how many
-    systems the process built before it."""
+    """``diagram.GetGraphvizString(max_depth)`` made reproducible: the system ids renumbered
+    1, 2, ... in order of appearance (the nodes come first, in the order the systems were
+    added) and each run of edge lines sorted (Drake lists a diagram's connections in an order
+    that changes from run to run), so that a picture depends only on the scheme."""
     numbers: dict[str, str] = {}
 
     def renumber(match: re.Match) -> str:
         ident = numbers.setdefault(match.group(2), str(len(numbers) + 1))
         return match.group(1) + ident
 
-    return _ID.sub(renumber, diagram.GetGraphvizString(max_depth=max_depth))
+    lines = _ID.sub(renumber, diagram.GetGraphvizString(max_depth=max_depth)).split("\n")
+    out, edges = [], []
+    for line in lines + [""]:
+        if " -> " in line:
+            edges.append(line)
+            continue
+        out.extend(sorted(edges))
+        edges = []
+        out.append(line)
+    return "\n".join(out[:-1])
 
 
 def render_diagram(diagram: Diagram, path: str | Path, *, max_depth: int = 1) -> Path:
