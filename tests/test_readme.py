@@ -15,8 +15,10 @@ def test_readme_python_example_runs_and_shows_the_uncertain_model_error():
     code = re.search(r"```python\n(.*?)```", README, re.S).group(1)
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)
-    plant, context = namespace["plant"], namespace["context"]
-    q = plant.GetPositions(plant.GetMyContextFromRoot(context))
+    scheme, logs = namespace["scheme"], namespace["logs"]
+    assert "drake_robctl.schemes" in code
+    plant = scheme.plant
+    q = plant.GetPositions(plant.GetMyContextFromRoot(logs.context))
     q_final = np.array([0.2, 0.3, 0.1, 0.4, 0.25, 0.35])
     error = np.abs(q - q_final)
     assert error.max() < 5e-3          # tracks ...
