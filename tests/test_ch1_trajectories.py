@@ -9,7 +9,7 @@ import pytest
 
 from drake_robctl.experiments import ch1_trajectories as ch1
 from drake_robctl.experiments.registry import get_experiment
-from drake_robctl.experiments.report import build_report
+from drake_robctl.report import build_report
 from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
 from drake_robctl.planners import puma_report_paths as paths
