@@ -24,7 +24,7 @@ from pydrake.systems.analysis import Simulator
 from drake_robctl.kinematics.stewart import (forward_kinematics, inverse_kinematics,
                                              pose_from_inches)
 from drake_robctl.planners.stewart_paths import CirclePath, sample_path
-from drake_robctl.schemes.stewart import spbm_joint_space_control
+from drake_robctl.schemes.stewart import spbm_joint_space_loop
 
 
 def bench_fk(repeat: int) -> dict:
@@ -53,7 +53,7 @@ def bench_fk(repeat: int) -> dict:
 
 def bench_sim(controller: str, path: str, duration: float) -> dict:
     # the platform starts at the desired start pose (the plain simulator, no guard chunks)
-    scheme = spbm_joint_space_control(controller, path, start="desired")
+    scheme = spbm_joint_space_loop(controller, path, start="desired")
     sim = Simulator(scheme.diagram, scheme.create_context())
     sim.Initialize()
     t0, c0 = time.perf_counter(), time.process_time()

@@ -21,7 +21,7 @@ from drake_robctl.planners.rectangle import (
 )
 from drake_robctl.plants.puma560 import make_puma560_plant
 from drake_robctl.schemes.puma_disturbance_observer import (
-    puma_pd_observer_bank_scheme,
+    puma_pd_observer_bank_loop,
     start_inertia_estimate,
 )
 
@@ -207,7 +207,7 @@ def test_sampled_velocity_loops_have_poles_one_minus_kr_ts_times_eig_minv_mhat()
     mu = np.linalg.eigvals(np.linalg.solve(plant.CalcMassMatrix(ctx), np.diag(m_hat))).real
     assert mu.max() > 1.2 and mu.min() < 0.9
     for ts in (1e-3, 2e-3):
-        scheme = puma_pd_observer_bank_scheme(joint, omega_r=1000.0, period=ts, omega_n=1e-6,
+        scheme = puma_pd_observer_bank_loop(joint, omega_r=1000.0, period=ts, omega_n=1e-6,
                                               viscous_friction=False)
         A = sl.sampled_loop_matrix(sl.rest_linearization(scheme.plant, q0),
                                    scheme.blocks["controller"])
@@ -218,7 +218,7 @@ def test_sampled_velocity_loops_have_poles_one_minus_kr_ts_times_eig_minv_mhat()
     # So at Ts = 2 ms one pole is 1 - 2·1.26 = -1.52: unstable.
     assert (1.0 - 2e-3 * 1000.0 * mu).min() < -1.5
     # P-D alone: the unused model velocity is left out of the loop.
-    scheme = puma_pd_observer_bank_scheme(joint, omega_r=0.0, period=1e-3)
+    scheme = puma_pd_observer_bank_loop(joint, omega_r=0.0, period=1e-3)
     assert sl.sampled_loop_matrix(sl.rest_linearization(scheme.plant, q0),
                                   scheme.blocks["controller"]).shape == (12, 12)
 

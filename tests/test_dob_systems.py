@@ -19,7 +19,7 @@ from drake_robctl.schemes import Scheme, simulate_scheme
 from drake_robctl.schemes.catalog import SCHEMES
 from drake_robctl.schemes.servo_disturbance_observer import (
     fig3_servo_pd_observer,
-    servo_pd_observer_scheme,
+    servo_pd_observer_loop,
 )
 from drake_robctl.simulation import SimulationSettings
 
@@ -93,7 +93,7 @@ def test_fig3_scheme_is_wired_as_the_figure():
     assert c[("servo", "applied_generalized_force")] == ("load_torque", "y0")
     assert c[("pd_controller", "estimated_state")] == ("servo", "state")
     assert c[("pd_controller", "desired_state")] == ("desired_trajectory", "y0")
-    alone = _connections(servo_pd_observer_scheme(0.05, 20.0, 1.0, 40.0,
+    alone = _connections(servo_pd_observer_loop(0.05, 20.0, 1.0, 40.0,
                                                   with_observer=False).diagram)
     assert alone[("servo", "actuation")] == ("final_control_element", "y0")
     assert not any(dst == "disturbance_observer" for dst, _ in alone)
@@ -103,7 +103,7 @@ def _step_load_runs(t_final, **kw):
     """The servo with and without the observer, same move and load: final errors and logs."""
     runs = {}
     for with_observer in (True, False):
-        scheme = servo_pd_observer_scheme(with_observer=with_observer, **kw)
+        scheme = servo_pd_observer_loop(with_observer=with_observer, **kw)
         runs[with_observer] = simulate_scheme(scheme, t_final, settings=BRIEF)
     return runs[True], runs[False]
 
@@ -137,7 +137,7 @@ def test_siso_tracking_differs_with_observer_when_inertia_is_mismatched():
 def test_siso_diagram_linearization_has_the_roots_of_pc():
     inertia, inertia_estimate, damping, stiffness = 0.08, 0.05, 0.3, 4.0
     omega_n, zeta, omega_r = 20.0, 0.8, 30.0
-    scheme = servo_pd_observer_scheme(inertia, omega_n, zeta, omega_r, inertia_estimate,
+    scheme = servo_pd_observer_loop(inertia, omega_n, zeta, omega_r, inertia_estimate,
                                       damping=damping, stiffness=stiffness)
     context = scheme.create_context()
     linear = Linearize(scheme.diagram, context)
@@ -154,7 +154,7 @@ def test_siso_diagram_linearization_has_the_roots_of_pc():
 def test_siso_load_response_matches_regulation_transfer_function():
     inertia, inertia_estimate, damping = 0.075, 0.05, 0.2
     omega_n, zeta, omega_r, load, t_load = 15.0, 1.0, 30.0, 0.5, 0.2
-    scheme = servo_pd_observer_scheme(inertia, omega_n, zeta, omega_r, inertia_estimate,
+    scheme = servo_pd_observer_loop(inertia, omega_n, zeta, omega_r, inertia_estimate,
                                       damping=damping, load_torque=load, load_time=t_load)
     logs = simulate_scheme(scheme, 1.2, settings=ACCURATE)
     c = ds.mismatch_coefficients(inertia, inertia_estimate, omega_n, damping)

@@ -19,7 +19,7 @@ from drake_robctl.planners.stewart_paths import HoldPath, VerticalPath
 from drake_robctl.plants.stewart import (StewartPlantParameters, StewartPlatform,
                                          add_stewart_platform)
 from drake_robctl.schemes.stewart import (FIXED_GAINS, PayloadStep, simulate_spbm,
-                                          spbm_joint_space_control, spbm_signals)
+                                          spbm_joint_space_loop, spbm_signals)
 
 RNG = np.random.default_rng(20)
 
@@ -156,7 +156,7 @@ def test_fk_observer_keeps_estimate_when_solve_fails():
 
 # ---------------------------------------------------------------------- closed loop
 def run_spbm(controller, path, duration=None, *, record_gaps=True, **scheme_kwargs):
-    scheme = spbm_joint_space_control(controller, path, **scheme_kwargs)
+    scheme = spbm_joint_space_loop(controller, path, **scheme_kwargs)
     return spbm_signals(simulate_spbm(scheme, duration, record_gaps=record_gaps))
 
 
@@ -168,7 +168,7 @@ def _edges(diagram):
 
 
 def test_spbm_scheme_is_wired_as_fig5():
-    scheme = spbm_joint_space_control("adaptive", "circle")
+    scheme = spbm_joint_space_loop("adaptive", "circle")
     edges = _edges(scheme.diagram)
     fig5 = {
         ("cartesian_trajectory_planner", "y0", "spbm_inverse_kinematics", "desired_pose_state"),
@@ -193,16 +193,16 @@ def test_spbm_scheme_is_wired_as_fig5():
     assert {"kp_gains", "kd_gains", "leg_forces", "estimated_pose", "tension"} <= set(
         scheme.scopes)
     assert scheme.scopes["kp_gains"].get_name() == "kp_gains_log"
-    bare = spbm_joint_space_control("fixed", "vertical", payload=None, log_period=None)
+    bare = spbm_joint_space_loop("fixed", "vertical", payload=None, log_period=None)
     assert not bare.scopes and "payload" not in bare.blocks
     assert ("ldt_sensors", "leg_state", "fixed_gain_pd", "estimated_leg_state") in _edges(
         bare.diagram)
     with pytest.raises(ValueError, match="controller"):
-        spbm_joint_space_control("pid", "circle")
+        spbm_joint_space_loop("pid", "circle")
     with pytest.raises(ValueError, match="path"):
-        spbm_joint_space_control("fixed", "square")
+        spbm_joint_space_loop("fixed", "square")
     with pytest.raises(ValueError, match="start"):
-        spbm_joint_space_control("fixed", "circle", start="somewhere")
+        spbm_joint_space_loop("fixed", "circle", start="somewhere")
 
 
 def test_adaptive_pd_removes_steady_state_error_the_fixed_pd_keeps():

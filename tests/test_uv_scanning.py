@@ -19,7 +19,7 @@ from drake_robctl.planners.uv_lamp import (LAMP_HALF_ANGLE, CylindricalPatch, Pl
 from drake_robctl.planners.uv_scan import plan_cylinder_scan, plan_plane_scan, scan_joint_trajectory
 from drake_robctl.plants.puma560 import UNCERTAIN_PUMA
 from drake_robctl.schemes import simulate_scheme
-from drake_robctl.schemes.uv_scan import build_uv_scan_scheme
+from drake_robctl.schemes.uv_scan import uv_scan_loop
 
 TAN = math.tan(LAMP_HALF_ANGLE)
 TABLE = PlanarPatch(centre=(0.55, 0.0, -0.35), normal=(0, 0, 1), u_axis=(0, 1, 0), length=0.4, width=0.3)
@@ -172,7 +172,7 @@ def wires(diagram) -> set[tuple[str, str, str, str]]:
 @pytest.mark.parametrize("law", ["inverse_dynamics", "pd_gravity"])
 def test_uv_scan_scheme_plays_the_joint_scan_into_the_law_and_the_puma(law):
     jtraj = scan_joint_trajectory(plan_plane_scan(TABLE, 0.2, duration=2.0))
-    scheme = build_uv_scan_scheme(jtraj, joint_law=law, kp=400.0, kd=40.0)
+    scheme = uv_scan_loop(jtraj, joint_law=law, kp=400.0, kd=40.0)
     expected = {("joint_trajectory", "desired_state", law, "desired_state"),
                 ("puma560", "state", law, "estimated_state"),
                 (law, "actuation", "puma560", "actuation"),
@@ -187,7 +187,7 @@ def test_uv_scan_scheme_plays_the_joint_scan_into_the_law_and_the_puma(law):
     x0 = plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(scheme.create_context()))
     np.testing.assert_array_equal(x0, np.concatenate([jtraj.q[0], jtraj.qd[0]]))
     with pytest.raises(ValueError, match="joint_law"):
-        build_uv_scan_scheme(jtraj, joint_law="sliding_mode")
+        uv_scan_loop(jtraj, joint_law="sliding_mode")
 
 
 def test_uv_scan_on_the_uncertain_model_tracks_worse_than_on_the_exact_one():
@@ -197,7 +197,7 @@ def test_uv_scan_on_the_uncertain_model_tracks_worse_than_on_the_exact_one():
     jtraj = scan_joint_trajectory(plan_plane_scan(TABLE, 0.2, duration=2.0))
     errors = []
     for perturbation in (None, UNCERTAIN_PUMA):
-        scheme = build_uv_scan_scheme(jtraj, model_perturbation=perturbation, period=None)
+        scheme = uv_scan_loop(jtraj, model_perturbation=perturbation, period=None)
         logs = simulate_scheme(scheme, 0.5)
         errors.append(np.abs(logs.state[:, :6] - jtraj.sample(logs.time("state"))[0]).max())
     exact, uncertain = errors

@@ -27,9 +27,9 @@ from drake_robctl.plants.puma560 import make_puma560_plant
 from drake_robctl.plants.puma560_data import PUMA560_LINKS
 from drake_robctl.rotations import orientation_error
 from drake_robctl.schemes import simulate_scheme
-from drake_robctl.schemes.joint_via_ik import build_joint_via_ik_controller, build_joint_via_ik_scheme
-from drake_robctl.schemes.workspace import (build_workspace_inverse_dynamics_scheme,
-                                            build_workspace_pd_gravity_scheme, chapter5_pose_trajectory)
+from drake_robctl.schemes.joint_via_ik import joint_via_ik_controller_blocks, joint_via_ik_loop
+from drake_robctl.schemes.workspace import (workspace_inverse_dynamics_loop,
+                                            workspace_pd_gravity_loop, chapter5_pose_trajectory)
 from drake_robctl.simulation import simulate
 
 Q0 = np.array([0.0, np.pi / 4, -np.pi, 0.0, np.pi / 4, 0.0])
@@ -273,9 +273,9 @@ def test_sampled_ik_reports_an_unreachable_pose():
     with pytest.raises(ValueError, match="period"):
         SampledInverseKinematics(0.0, Q0)
     with pytest.raises(ValueError, match="joint_controller"):
-        build_joint_via_ik_controller(object(), ik_period=0.01, q_initial=Q0)
+        joint_via_ik_controller_blocks(object(), ik_period=0.01, q_initial=Q0)
     with pytest.raises(ValueError, match="joint_controller"):            # a workspace law is not one
-        build_joint_via_ik_controller(WorkspacePDGravityController(make_puma560_plant(), 1.0, 1.0),
+        joint_via_ik_controller_blocks(WorkspacePDGravityController(make_puma560_plant(), 1.0, 1.0),
                                       ik_period=0.01, q_initial=Q0)
 
 
@@ -288,7 +288,7 @@ def wires(diagram) -> set[tuple[str, str, str, str]]:
 
 
 def test_joint_via_ik_controller_feeds_the_interpolated_ik_to_the_joint_law():
-    inside = build_joint_via_ik_controller(InverseDynamicsController(make_puma560_plant(), 100.0, 20.0),
+    inside = joint_via_ik_controller_blocks(InverseDynamicsController(make_puma560_plant(), 100.0, 20.0),
                                            ik_period=0.02, q_initial=Q0)
     d = inside.diagram
     assert {d.get_input_port(i).get_name() for i in range(d.num_input_ports())} == \
@@ -301,7 +301,7 @@ def test_joint_via_ik_controller_feeds_the_interpolated_ik_to_the_joint_law():
         ("linear_interpolation", "desired_acceleration", "joint_controller", "desired_acceleration"),
     }
     assert inside.blocks["inverse_kinematics"].period == 0.02
-    pd = build_joint_via_ik_controller(PDGravityController(make_puma560_plant(), 100.0, 20.0),
+    pd = joint_via_ik_controller_blocks(PDGravityController(make_puma560_plant(), 100.0, 20.0),
                                        ik_period=0.01, q_initial=Q0)
     assert ("linear_interpolation", "desired_acceleration", "joint_controller",
             "desired_acceleration") not in wires(pd.diagram)                      # PD has no such input
@@ -314,15 +314,15 @@ def test_chapter5_schemes_close_the_loop_through_the_puma():
             ("pose_trajectory", "desired_pose", "workspace_pd_gravity", "desired_pose"),
             ("puma560", "state", "state_log", "data"),
             ("workspace_pd_gravity", "actuation", "actuation_log", "data")}
-    pd = build_workspace_pd_gravity_scheme(traj)
+    pd = workspace_pd_gravity_loop(traj)
     assert wires(pd.diagram) == loop
-    idc = build_workspace_inverse_dynamics_scheme(traj)
+    idc = workspace_inverse_dynamics_loop(traj)
     w = {tuple(x.replace("workspace_pd_gravity", "workspace_inverse_dynamics") for x in c) for c in loop}
     w |= {("pose_trajectory", f"desired_spatial_{k}", "workspace_inverse_dynamics", f"desired_spatial_{k}")
           for k in ("velocity", "acceleration")}
     w |= {("workspace_inverse_dynamics", s, f"{s}_log", "data") for s in ("min_singular_value", "singularity_damping")}
     assert wires(idc.diagram) == w
-    via = build_joint_via_ik_scheme(traj)
+    via = joint_via_ik_loop(traj)
     assert ("joint_via_ik", "actuation", "puma560", "actuation") in wires(via.diagram)
     assert ("pose_trajectory", "desired_pose", "joint_via_ik", "desired_pose") in wires(via.diagram)
     assert set(via.scopes) == {"state", "actuation", "joint_reference", "ik_samples"}
@@ -332,7 +332,7 @@ def test_chapter5_schemes_close_the_loop_through_the_puma():
 def test_workspace_inverse_dynamics_scheme_tracks_the_move_on_the_exact_model():
     """Exact model, J invertible along the move: the tool follows the pose trajectory (< 1 mm)."""
     traj = chapter5_pose_trajectory(move_time=0.4)
-    scheme = build_workspace_inverse_dynamics_scheme(traj, period=None)
+    scheme = workspace_inverse_dynamics_loop(traj, period=None)
     logs = simulate_scheme(scheme, 0.5)
     T_des = traj.sample(logs.time("state"))[0]
     T = kin.fkine_many(logs.state[:, :6], scheme.blocks["controller"].tool.GetAsMatrix4())

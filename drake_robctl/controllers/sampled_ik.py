@@ -7,7 +7,7 @@ control system, we have to interpolate it.  Note that this interpolation implies
 [...] for this reason we will use linear interpolating function."
 
 The scheme, as three blocks drawn left to right (assembled by
-:func:`drake_robctl.schemes.joint_via_ik.build_joint_via_ik_controller`):
+:func:`drake_robctl.schemes.joint_via_ik.joint_via_ik_controller_blocks`):
 
 .. math::
 

@@ -5,14 +5,14 @@ in position **and** orientation, followed by a hold of the final pose
 (:func:`~drake_robctl.schemes.workspace.chapter5_pose_trajectory`):
 
 ``ch5-workspace-pd-gravity``
-    :func:`~drake_robctl.schemes.workspace.build_workspace_pd_gravity_scheme`
+    :func:`~drake_robctl.schemes.workspace.workspace_pd_gravity_loop`
     (report Fig. 5.1), :math:`u = J^\mathsf{T}(K_p e - K_d J\dot q) + \hat g(q)`.
 ``ch5-workspace-inverse-dynamics``
-    :func:`~drake_robctl.schemes.workspace.build_workspace_inverse_dynamics_scheme`,
+    :func:`~drake_robctl.schemes.workspace.workspace_inverse_dynamics_loop`,
     :math:`u = \hat M J^{-1}(\ddot x_d + K_d\dot e + K_p e - \dot J\dot q) + \hat n`.
 ``ch5-joint-via-ik``
     the report's own scheme (ch. 5.1),
-    :func:`~drake_robctl.schemes.joint_via_ik.build_joint_via_ik_scheme`: analytic IK at a
+    :func:`~drake_robctl.schemes.joint_via_ik.joint_via_ik_loop`: analytic IK at a
     lower rate, linear interpolation (one IK period of delay), joint-space PD + gravity (or
     inverse dynamics).
 
@@ -123,17 +123,17 @@ def _scheme(kind: str, params: dict) -> Scheme:
     common = dict(tool=ws.tool_transform(params["tool_length"]), period=params["control_period"],
                   q_initial=params["q_initial"], log_period=1.0 / params["log_rate"])
     if kind == "workspace_pd_gravity":
-        return ws.build_workspace_pd_gravity_scheme(
+        return ws.workspace_pd_gravity_loop(
             trajectory, ws.pose_gains(params["kp_position"], params["kp_orientation"]),
             ws.pose_gains(params["kd_position"], params["kd_orientation"]),
             orientation=params["orientation_error"], **common)
     w, z = params["omega"], params["zeta"]
     if kind == "workspace_inverse_dynamics":
-        return ws.build_workspace_inverse_dynamics_scheme(
+        return ws.workspace_inverse_dynamics_loop(
             trajectory, w * w, 2.0 * z * w, orientation=params["orientation_error"], **common)
     law = params["joint_controller"]
     kp, kd = (params["joint_kp"], params["joint_kd"]) if law == "pd_gravity" else (w * w, 2.0 * z * w)
-    return ik_scheme.build_joint_via_ik_scheme(trajectory, joint_law=law, kp=kp, kd=kd,
+    return ik_scheme.joint_via_ik_loop(trajectory, joint_law=law, kp=kp, kd=kd,
                                                ik_period=1.0 / params["ik_rate"], **common)
 
 

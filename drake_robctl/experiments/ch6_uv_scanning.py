@@ -6,7 +6,7 @@ experiments plan a raster scan at a fixed distance with the lamp normal to the s
 its footprint inside it, convert it to joint space on one analytic-IK branch, and execute it
 in closed loop on the simulated Puma 560 with a joint-space controller tracking the joint
 trajectory (inverse dynamics by default, sampled at ``control_period``;
-:func:`~drake_robctl.schemes.uv_scan.build_uv_scan_scheme`):
+:func:`~drake_robctl.schemes.uv_scan.uv_scan_loop`):
 
 ``ch6-uv-scan-plane``
     a rectangular table top seen from above.
@@ -134,7 +134,7 @@ class UVScanRun:
 
 
 def study(kind: str, params: dict) -> UVScanRun:
-    """Plan the scan, execute it in closed loop (:func:`~drake_robctl.schemes.uv_scan.build_uv_scan_scheme`)
+    """Plan the scan, execute it in closed loop (:func:`~drake_robctl.schemes.uv_scan.uv_scan_loop`)
     and compute the planned and executed coverage."""
     surface, plan, jtraj = plan_from_params(kind, params)
     law = params["controller"]
@@ -143,7 +143,7 @@ def study(kind: str, params: dict) -> UVScanRun:
         kp, kd = w * w, 2.0 * z * w
     else:
         kp, kd = params["joint_kp"], params["joint_kd"]
-    scheme = uv.build_uv_scan_scheme(
+    scheme = uv.uv_scan_loop(
         jtraj, joint_law=law, kp=kp, kd=kd, period=params["control_period"],
         model_perturbation=UNCERTAIN_PUMA if params["model"] == "uncertain" else None,
         log_period=1.0 / params["coverage_rate"])

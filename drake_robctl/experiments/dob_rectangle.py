@@ -36,7 +36,7 @@ Setting (our choices where the paper gives nothing; all are parameters)
   the controller here has one period, so P-D *and* observer are sampled at 2 ms.
 
 Layout: the block scheme is
-:func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_scheme`, the path
+:func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_loop`, the path
 :func:`~drake_robctl.planners.rectangle.puma_rectangle`, the error summary
 :mod:`drake_robctl.analysis.rectangle_tracking`, the linear analysis of the sampled loop :mod:`drake_robctl.analysis.sampled_loop` (Drake's
 linearizations of the simulated plant and of the controller itself), the figures
@@ -91,7 +91,7 @@ from drake_robctl.schemes.puma_disturbance_observer import (
     PD_OMEGA_N,
     PD_ZETA,
     BankRun,
-    puma_pd_observer_bank_scheme,
+    puma_pd_observer_bank_loop,
     simulate_bank,
     start_inertia_estimate,
 )
@@ -193,7 +193,7 @@ def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
 
 def _scheme(params: dict, trajectory: JointTrajectory) -> Scheme:
     q0 = trajectory.q[0]
-    return puma_pd_observer_bank_scheme(
+    return puma_pd_observer_bank_loop(
         trajectory, omega_r=params["omega_r"], period=params["period"],
         omega_n=params["omega_n"], zeta=params["zeta"],
         inertia_estimate=start_inertia_estimate(q0, params["inertia_estimate_scale"]),

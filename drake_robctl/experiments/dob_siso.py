@@ -8,7 +8,7 @@
   (a rest-to-rest move, then a step load torque): the tracking response is unchanged by the
   observer (eq. 3) and the load is rejected with zero steady-state error only with it (eq. 4).
 
-Block scheme: :func:`~drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_scheme`
+Block scheme: :func:`~drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_loop`
 (Figs. 1-3 as built: P-D main loop, integrator model observer driven by the basic control
 variable, velocity as the intermediate variable; and the same servo with the observer removed,
 the reference of eq. 7).  Analysis: :mod:`drake_robctl.analysis.dob_sensitivity`; figures:
@@ -43,7 +43,7 @@ from drake_robctl.planners.rest_to_rest import rest_to_rest_trajectory
 from drake_robctl.schemes.scheme import simulate_scheme
 from drake_robctl.schemes.servo_disturbance_observer import (
     FIG3_SETTINGS,
-    servo_pd_observer_scheme,
+    servo_pd_observer_loop,
 )
 from drake_robctl.simulation import SimulationSettings
 
@@ -271,7 +271,7 @@ def step_load_study(params: dict) -> StepLoadStudy:
                                          params["move_duration"], t_final)
     runs = {}
     for with_observer in (True, False):
-        scheme = servo_pd_observer_scheme(
+        scheme = servo_pd_observer_loop(
             params["inertia"], params["omega_n"], params["zeta"], params["omega_r"],
             params["inertia"] * params["inertia_estimate_scale"], with_observer=with_observer,
             damping=params["damping"], stiffness=params["stiffness"],

@@ -1,7 +1,7 @@
 r"""Document 002 §5: fixed-gain versus MRAC adaptive PD on the Stewart platform (Tables 1-2).
 
 Both study cases run the Fig. 5 scheme
-(:func:`~drake_robctl.schemes.stewart.spbm_joint_space_control`): Cartesian trajectory
+(:func:`~drake_robctl.schemes.stewart.spbm_joint_space_loop`): Cartesian trajectory
 planner → SPBM inverse kinematics → leg PD → SAP ``MultibodyPlant`` with its six closed
 chains ← payload, and the LDTs feeding the PD and the forward-kinematics observer.  The leg
 forces are eq. (40),
@@ -78,7 +78,7 @@ from ..planners.stewart_paths import CirclePath, VerticalPath
 from ..plants.stewart import POUND
 from ..schemes import Logs, Scheme
 from ..schemes.stewart import (FIXED_GAINS, PayloadStep, default_adaptation_rates,
-                               simulate_spbm, spbm_joint_space_control, spbm_signals)
+                               simulate_spbm, spbm_joint_space_loop, spbm_signals)
 from .registry import Claim, ClaimResult, Parameter, claim_metric, get_experiment, register_claim
 from .runner import is_up_to_date, load_result
 from .skeleton import define_experiment
@@ -293,7 +293,7 @@ def study_case(kind: str, controller: str, params: dict) -> SPBMCase:
         a1, a2 = default_adaptation_rates(params["kp"], params["kd"])
         s = params["adaptation_rate_scale"]
         alphas = (s * a1, s * a2)
-    scheme = spbm_joint_space_control(
+    scheme = spbm_joint_space_loop(
         controller, path, kp=params["kp"], kd=params["kd"],
         alpha1=None if alphas is None else alphas[0],
         alpha2=None if alphas is None else alphas[1], payload=payload, start=params["start"],

@@ -3,7 +3,7 @@ r"""The fixed-gain tuning procedure of document 002 §5, as a grid of simulated 
 Document 002 tunes :math:`K_p, K_d` "by trial and error ... until the payload motion can be
 completed with the least tracking errors possible under no payload".
 :func:`tune_fixed_gains` runs that procedure on the Fig. 5 scheme
-(:func:`~drake_robctl.schemes.stewart.spbm_joint_space_control`); its result with the
+(:func:`~drake_robctl.schemes.stewart.spbm_joint_space_loop`); its result with the
 default grid is :data:`~drake_robctl.schemes.stewart.FIXED_GAINS`.
 """
 
@@ -14,7 +14,7 @@ import itertools
 from ..analysis.stewart_gains import leg_pd_gains, nominal_leg_mass
 from ..analysis.stewart_tables import spbm_metrics
 from ..planners.stewart_paths import VerticalPath
-from ..schemes.stewart import path_kind, simulate_spbm, spbm_joint_space_control, spbm_signals
+from ..schemes.stewart import path_kind, simulate_spbm, spbm_joint_space_loop, spbm_signals
 from ..validation import check_positive
 
 __all__ = ["tune_fixed_gains"]
@@ -62,7 +62,7 @@ def tune_fixed_gains(omegas=(2.0, 4.0, 6.0, 8.0, 10.0), zetas=(0.5, 0.7, 1.0, 1.
     duration : float, optional
         Simulated time of each design [s]; default the path's duration.
     **scheme_kwargs
-        Forwarded to :func:`~drake_robctl.schemes.stewart.spbm_joint_space_control`
+        Forwarded to :func:`~drake_robctl.schemes.stewart.spbm_joint_space_loop`
         (there is no payload).
 
     Returns
@@ -78,7 +78,7 @@ def tune_fixed_gains(omegas=(2.0, 4.0, 6.0, 8.0, 10.0), zetas=(0.5, 0.7, 1.0, 1.
     table = []
     for w, z in itertools.product(omegas, zetas):
         kp, kd = leg_pd_gains(m_hat, w, z)
-        scheme = spbm_joint_space_control("fixed", the_path, kp=kp, kd=kd, **scheme_kwargs)
+        scheme = spbm_joint_space_loop("fixed", the_path, kp=kp, kd=kd, **scheme_kwargs)
         logs = simulate_spbm(scheme, duration, record_gaps=False)
         row = dict(omega=float(w), zeta=float(z), kp=float(kp), kd=float(kd))
         row.update(spbm_metrics(spbm_signals(logs), path_kind(the_path)))

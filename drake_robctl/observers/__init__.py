@@ -2,7 +2,7 @@
 
 - :class:`DisturbanceObserver` (:mod:`.disturbance_observer`): continuous integrator-model
   disturbance observer (Gorez & Galardini 1991, Figs. 2-3); the servomechanism built around
-  it is :func:`drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_scheme`.
+  it is :func:`drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_loop`.
 - :class:`ForwardKinematicsObserver` (:mod:`.stewart_fk`): discrete, warm-started
   Newton-Raphson estimate of the Stewart platform pose from its leg lengths (document 002).
 """

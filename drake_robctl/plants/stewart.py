@@ -689,7 +689,7 @@ class _PayloadBase(_PlatformStateReader):
         """The same load as generalized forces (nv) for ``applied_generalized_force``:
         :math:`(r_{PA}\\times F,\\ F)` on the platform's free-body velocities
         :math:`(\\omega_W, v_W)`, zero elsewhere.  Cheaper to evaluate than the abstract
-        port; :func:`~drake_robctl.schemes.stewart.spbm_joint_space_control` uses it."""
+        port; :func:`~drake_robctl.schemes.stewart.spbm_joint_space_loop` uses it."""
         return self._generalized
 
     def get_output_port_tension(self):

@@ -82,21 +82,21 @@ CATALOG: tuple[SchemeEntry, ...] = (
     SchemeEntry("ch5_workspace_pd_gravity", "001", "Fig. 5.1",
                 "PD + gravity compensation in the workspace: u = Jᵀ(Kp e − Kd J q̇) + ĝ(q), pose error "
                 "with orientation",
-                lambda: workspace.build_workspace_pd_gravity_scheme(workspace.chapter5_pose_trajectory())),
+                lambda: workspace.workspace_pd_gravity_loop(workspace.chapter5_pose_trajectory())),
     SchemeEntry("ch5_workspace_inverse_dynamics", "001", "ch. 5",
                 "inverse dynamics in the workspace: u = M̂ J⁻¹(ẍd + Kd ė + Kp e − J̇q̇) + n̂, damped "
                 "inverse reported",
-                lambda: workspace.build_workspace_inverse_dynamics_scheme(
+                lambda: workspace.workspace_inverse_dynamics_loop(
                     workspace.chapter5_pose_trajectory())),
     SchemeEntry("ch5_joint_via_ik", "001", "ch. 5.1",
                 "workspace trajectory → analytic IK at a lower rate → linear interpolation → joint PD "
                 "+ gravity",
-                lambda: joint_via_ik.build_joint_via_ik_scheme(workspace.chapter5_pose_trajectory()),
+                lambda: joint_via_ik.joint_via_ik_loop(workspace.chapter5_pose_trajectory()),
                 max_depth=2),
     SchemeEntry("ch6_uv_scan_closed_loop", "001", "ch. 6",
                 "UV scan: planned lamp trajectory → IK on one branch → joint trajectory source → "
                 "inverse dynamics → Puma 560",
-                lambda: uv_scan.build_uv_scan_scheme(uv_scan.table_scan_joint_trajectory())),
+                lambda: uv_scan.uv_scan_loop(uv_scan.table_scan_joint_trajectory())),
     # ---- end 001 chapters 5-6 -------------------------------------------------------------
     # ---- document 003 (disturbance observers) ---------------------------------------------
     SchemeEntry(
@@ -125,11 +125,11 @@ CATALOG: tuple[SchemeEntry, ...] = (
                 "Joint-space adaptive control of the SPBM: Cartesian trajectory planner → "
                 "inverse kinematics → adaptive PD (eqs. 40, 76-77) → SPBM (SAP plant, closed "
                 "chains) ← payload; LDTs → PD and forward kinematics",
-                lambda: stewart.spbm_joint_space_control("adaptive", "vertical",
+                lambda: stewart.spbm_joint_space_loop("adaptive", "vertical",
                                                          log_period=None)),
     SchemeEntry("spbm_fig5_fixed", "002", "Fig. 5 (fixed gains)",
                 "The same scheme with the fixed-gain leg PD (the paper's comparison controller)",
-                lambda: stewart.spbm_joint_space_control("fixed", "vertical", log_period=None)),
+                lambda: stewart.spbm_joint_space_loop("fixed", "vertical", log_period=None)),
     # ---- end 002 --------------------------------------------------------------------------
 )
 

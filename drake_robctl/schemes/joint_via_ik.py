@@ -6,12 +6,12 @@ r"""The report's own workspace scheme (document 001, ch. 5.1): IK at a lower rat
     \xrightarrow{\ \text{linear interpolation}\ } q_r(t), \dot q_r(t)
     \xrightarrow{\ \text{joint controller}\ } u
 
-* :func:`build_joint_via_ik_controller`: the controller as a subsystem, the three blocks
+* :func:`joint_via_ik_controller_blocks`: the controller as a subsystem, the three blocks
   :class:`~drake_robctl.controllers.SampledInverseKinematics`,
   :class:`~drake_robctl.controllers.LinearJointInterpolator` and a joint-space controller
   (see :mod:`drake_robctl.controllers.sampled_ik` for the delay of one IK period);
-* :func:`build_joint_via_ik_scheme`: that subsystem in the chapter-5 loop, pose trajectory →
-  controller → Puma 560 (:func:`~drake_robctl.schemes.workspace.build_pose_tracking_scheme`);
+* :func:`joint_via_ik_loop`: that subsystem in the chapter-5 loop, pose trajectory →
+  controller → Puma 560 (:func:`~drake_robctl.schemes.workspace.pose_tracking_loop`);
 * :func:`make_joint_controller`: the joint-space law by name (``"pd_gravity"`` or
   ``"inverse_dynamics"``), shared with the UV-scan loop of chapter 6.
 """
@@ -25,10 +25,10 @@ from ..controllers import (InverseDynamicsController, LinearJointInterpolator, M
 from ..planners.trajectory import CartesianTrajectory
 from ..plants.puma560 import PumaPerturbation, make_puma560_plant
 from .scheme import Scheme, SchemeAssembly
-from .workspace import CONTROL_PERIOD, LOG_PERIOD, Q_INITIAL, TOOL, build_pose_tracking_scheme
+from .workspace import CONTROL_PERIOD, LOG_PERIOD, Q_INITIAL, TOOL, pose_tracking_loop
 
 __all__ = ["JOINT_LAWS", "JOINT_KP", "JOINT_KD", "IK_RATE", "make_joint_controller",
-           "build_joint_via_ik_controller", "build_joint_via_ik_scheme"]
+           "joint_via_ik_controller_blocks", "joint_via_ik_loop"]
 
 #: Names of the joint-space laws :func:`make_joint_controller` makes.
 JOINT_LAWS: tuple[str, ...] = ("pd_gravity", "inverse_dynamics")
@@ -59,7 +59,7 @@ def make_joint_controller(law: str, model_plant, kp, kd, *, period=None) -> Mode
     raise ValueError(f"law must be one of {JOINT_LAWS}, got {law!r}")
 
 
-def build_joint_via_ik_controller(joint_controller: ModelBasedController, *, ik_period: float,
+def joint_via_ik_controller_blocks(joint_controller: ModelBasedController, *, ik_period: float,
                                   q_initial, tool=None, max_joint_step: float = np.pi / 4) -> Scheme:
     r"""Inside the report's scheme (001 ch. 5.1): sampled IK → linear interpolation → joint control.
 
@@ -132,7 +132,7 @@ def build_joint_via_ik_controller(joint_controller: ModelBasedController, *, ik_
     return assembly.build(info={"ik_period": ik.period})
 
 
-def build_joint_via_ik_scheme(trajectory: CartesianTrajectory, *, joint_law: str = "pd_gravity",
+def joint_via_ik_loop(trajectory: CartesianTrajectory, *, joint_law: str = "pd_gravity",
                               kp=JOINT_KP, kd=JOINT_KD, ik_period: float = 1.0 / IK_RATE,
                               tool=TOOL, period: float | None = CONTROL_PERIOD, q_initial=Q_INITIAL,
                               model_perturbation: PumaPerturbation | None = None,
@@ -141,7 +141,7 @@ def build_joint_via_ik_scheme(trajectory: CartesianTrajectory, *, joint_law: str
 
     The tool-pose trajectory goes through the analytic IK every :math:`T_{ik}`, is linearly
     interpolated (one IK period of delay) and tracked by a joint-space law sampled at
-    ``period`` (:func:`build_joint_via_ik_controller`):
+    ``period`` (:func:`joint_via_ik_controller_blocks`):
 
     .. math::
 
@@ -161,7 +161,7 @@ def build_joint_via_ik_scheme(trajectory: CartesianTrajectory, *, joint_law: str
     ik_period : float
         :math:`T_{ik}` (s).
     tool, period, q_initial, model_perturbation, log_period
-        As :func:`~drake_robctl.schemes.workspace.build_workspace_pd_gravity_scheme`.
+        As :func:`~drake_robctl.schemes.workspace.workspace_pd_gravity_loop`.
 
     Returns
     -------
@@ -173,8 +173,8 @@ def build_joint_via_ik_scheme(trajectory: CartesianTrajectory, *, joint_law: str
     """
     model = make_puma560_plant(perturbation=model_perturbation)
     joint = make_joint_controller(joint_law, model, kp, kd, period=period)
-    inside = build_joint_via_ik_controller(joint, ik_period=ik_period, q_initial=q_initial, tool=tool)
-    scheme = build_pose_tracking_scheme(
+    inside = joint_via_ik_controller_blocks(joint, ik_period=ik_period, q_initial=q_initial, tool=tool)
+    scheme = pose_tracking_loop(
         "ch5_joint_via_ik", trajectory, inside.diagram, q_initial=q_initial, log_period=log_period,
         controller_name="joint_via_ik", scopes=("joint_reference", "ik_samples"),
         blocks=inside.blocks, models=inside.models)

@@ -31,7 +31,7 @@ from ..validation import as_vector, check_positive
 from .joint_space import add_joint_loop
 from .scheme import Logs, Scheme, SchemeAssembly, read_logs, simulate_scheme
 
-__all__ = ["PD_OMEGA_N", "PD_ZETA", "start_inertia_estimate", "puma_pd_observer_bank_scheme",
+__all__ = ["PD_OMEGA_N", "PD_ZETA", "start_inertia_estimate", "puma_pd_observer_bank_loop",
            "BankRun", "simulate_bank", "fig7_puma_pd_observer", "fig8_puma_pd_gravity"]
 
 _N = 6
@@ -66,7 +66,7 @@ def start_inertia_estimate(q0, scale: float = 1.0) -> np.ndarray:
     return scale * np.diag(model.CalcMassMatrix(context)).copy()
 
 
-def puma_pd_observer_bank_scheme(trajectory: JointTrajectory, *, omega_r: float, period: float,
+def puma_pd_observer_bank_loop(trajectory: JointTrajectory, *, omega_r: float, period: float,
                                  omega_n: float = PD_OMEGA_N, zeta: float = PD_ZETA,
                                  inertia_estimate=None, gravity_feedforward: bool = False,
                                  payload_mass: float = 0.0, viscous_friction: bool = True,
@@ -187,7 +187,7 @@ class BankRun:
 
 
 def simulate_bank(scheme: Scheme, duration: float, *, accuracy: float = 1e-8) -> BankRun:
-    """Simulate a :func:`puma_pd_observer_bank_scheme` from its initial state.
+    """Simulate a :func:`puma_pd_observer_bank_loop` from its initial state.
 
     Drake's RK3 at the target ``accuracy`` with steps of at most the bank's period.  An
     unstable sampled loop grows by a factor ~|pole| per period, and an error-controlled
@@ -217,10 +217,10 @@ def simulate_bank(scheme: Scheme, duration: float, *, accuracy: float = 1e-8) ->
 
 def fig7_puma_pd_observer() -> Scheme:
     """Fig. 7 on the default rectangle: observers ωr = 1000 1/s, Ts = 1 ms."""
-    return puma_pd_observer_bank_scheme(puma_rectangle()[1], omega_r=1000.0, period=1e-3)
+    return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=1000.0, period=1e-3)
 
 
 def fig8_puma_pd_gravity() -> Scheme:
     """Fig. 8 (broken lines) on the default rectangle: P-D + exact gravity feed-forward, Ts = 1 ms."""
-    return puma_pd_observer_bank_scheme(puma_rectangle()[1], omega_r=0.0, period=1e-3,
+    return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=0.0, period=1e-3,
                                         gravity_feedforward=True)

@@ -13,7 +13,7 @@ with the measured one.  Blocks, in the order of the figure:
                               └──────────────────────────── [q, q̇] ◄───────────────────────────────┘  │
                                                                           load_torque (−τ_L) ─────────┘
 
-:func:`servo_pd_observer_scheme` builds Fig. 3, and the same servo with the observer removed
+:func:`servo_pd_observer_loop` builds Fig. 3, and the same servo with the observer removed
 (the reference of eq. 7).  :data:`FIG3_SETTINGS` are our settings for
 the pictures and for the experiment ``dob-siso-step-load`` (the paper gives no numbers for
 this servo).
@@ -34,7 +34,7 @@ from ..plants.servo import make_servo_plant
 from ..validation import check_finite, check_positive
 from .scheme import Scheme, SchemeAssembly
 
-__all__ = ["FIG3_SETTINGS", "servo_pd_observer_scheme", "fig3_servo_pd_observer",
+__all__ = ["FIG3_SETTINGS", "servo_pd_observer_loop", "fig3_servo_pd_observer",
            "fig3_servo_pd_alone"]
 
 #: Our settings of the Fig. 3 servo: a rotor of 0.05 kg·m², ωn = 20 rad/s, ζ = 1, observer
@@ -45,7 +45,7 @@ FIG3_SETTINGS = MappingProxyType(dict(
     move_amplitude=1.0, move_start=0.1, move_duration=0.5, duration=2.5))
 
 
-def servo_pd_observer_scheme(inertia: float, omega_n: float, zeta: float, omega_r: float,
+def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r: float,
                              inertia_estimate: float | None = None, *,
                              with_observer: bool = True, damping: float = 0.0,
                              stiffness: float = 0.0, load_torque: float = 0.0,
@@ -194,13 +194,13 @@ def _fig3(with_observer: bool) -> Scheme:
     s = FIG3_SETTINGS
     trajectory = rest_to_rest_trajectory(0.0, s["move_amplitude"], s["move_start"],
                                          s["move_duration"], s["duration"])
-    return servo_pd_observer_scheme(s["inertia"], s["omega_n"], s["zeta"], s["omega_r"],
+    return servo_pd_observer_loop(s["inertia"], s["omega_n"], s["zeta"], s["omega_r"],
                                     with_observer=with_observer, load_torque=s["load_torque"],
                                     load_time=s["load_time"], desired_trajectory=trajectory)
 
 
 def fig3_servo_pd_observer() -> Scheme:
-    """:func:`servo_pd_observer_scheme` with :data:`FIG3_SETTINGS` (the picture of Figs. 1-3)."""
+    """:func:`servo_pd_observer_loop` with :data:`FIG3_SETTINGS` (the picture of Figs. 1-3)."""
     return _fig3(True)
 
 

@@ -37,7 +37,7 @@ from ..validation import as_gain_matrix, check_positive
 from .scheme import Logs, Scheme, SchemeAssembly, simulate_scheme
 
 __all__ = ["FIXED_GAINS", "PayloadStep", "default_adaptation_rates", "make_path", "path_kind",
-           "spbm_joint_space_control", "simulate_spbm", "spbm_signals"]
+           "spbm_joint_space_loop", "simulate_spbm", "spbm_signals"]
 
 
 FIXED_GAINS = (3887.8, 544.3)
@@ -101,7 +101,7 @@ def path_kind(path) -> str:
     return {VerticalPath: "vertical", CirclePath: "circle", HoldPath: "hold"}[type(path)]
 
 
-def spbm_joint_space_control(controller: str = "adaptive", path="vertical", *,
+def spbm_joint_space_loop(controller: str = "adaptive", path="vertical", *,
                              kp=None, kd=None, alpha1: float | None = None,
                              alpha2: float | None = None,
                              adaptation_period: float | None = None,
@@ -286,7 +286,7 @@ def spbm_joint_space_control(controller: str = "adaptive", path="vertical", *,
 
 def simulate_spbm(scheme: Scheme, duration: float | None = None, *, record_gaps: bool = True,
                   gap_period: float = 0.01) -> Logs:
-    """Simulate a scheme of :func:`spbm_joint_space_control` from its initial state.
+    """Simulate a scheme of :func:`spbm_joint_space_loop` from its initial state.
 
     The run is advanced in chunks of ``gap_period`` s (guarded: a diverging run stops with
     the time it diverged; the adaptive gains are state too, hence the generous state bound)
@@ -295,7 +295,7 @@ def simulate_spbm(scheme: Scheme, duration: float | None = None, *, record_gaps:
     Parameters
     ----------
     scheme : Scheme
-        From :func:`spbm_joint_space_control` with scopes.
+        From :func:`spbm_joint_space_loop` with scopes.
     duration : float, optional
         Simulated time [s], > 0; default the path's duration.
     record_gaps : bool

@@ -3,7 +3,7 @@ r"""Block scheme of document 001, chapter 6: executing a UV-lamp scan in closed 
 The scan is planned in the workspace (:mod:`drake_robctl.planners.uv_scan`: lamp at a fixed
 distance, normal to the surface), converted to joint space on one analytic-IK branch, and
 the joint trajectory is tracked on the simulated Puma 560 by a joint-space law
-(:func:`build_uv_scan_scheme`).  The chapter's surfaces and settings below are the defaults
+(:func:`uv_scan_loop`).  The chapter's surfaces and settings below are the defaults
 of the experiments ``ch6-uv-scan-plane`` and ``ch6-uv-scan-cylinder`` and of the picture
 (:func:`table_scan_joint_trajectory`).
 """
@@ -24,7 +24,7 @@ from .scheme import Scheme
 
 __all__ = ["TABLE", "TABLE_DISTANCE", "DRUM", "DRUM_DISTANCE", "MARGIN", "SAMPLE_RATE",
            "COVERAGE_RATE", "CONTROL_PERIOD", "OMEGA", "ZETA", "table_scan_joint_trajectory",
-           "build_uv_scan_scheme"]
+           "uv_scan_loop"]
 
 # ---------------------------------------------------------------------- the chapter's settings
 #: A table top seen from above (``ch6-uv-scan-plane``): passes along y, 0.40 × 0.30 m.
@@ -52,7 +52,7 @@ def table_scan_joint_trajectory(duration: float = 5.0) -> JointTrajectory:
     return scan_joint_trajectory(plan)
 
 
-def build_uv_scan_scheme(joint_trajectory: JointTrajectory, *, joint_law: str = "inverse_dynamics",
+def uv_scan_loop(joint_trajectory: JointTrajectory, *, joint_law: str = "inverse_dynamics",
                          kp=OMEGA ** 2, kd=2.0 * ZETA * OMEGA, period: float | None = CONTROL_PERIOD,
                          model_perturbation: PumaPerturbation | None = None,
                          log_period: float = 1.0 / COVERAGE_RATE) -> Scheme:

@@ -4,13 +4,13 @@ Every scheme here tracks a tool-pose trajectory on the simulated (continuous, no
 560 from a configuration :math:`q_0`, the control law sampled at ``period`` (zero-order
 hold):
 
-* :func:`build_workspace_pd_gravity_scheme` (001 Fig. 5.1): workspace PD + gravity;
-* :func:`build_workspace_inverse_dynamics_scheme` (001 ch. 5): workspace inverse dynamics;
-* :func:`build_joint_via_ik_scheme` (001 ch. 5.1): the report's own scheme, IK at a lower
+* :func:`workspace_pd_gravity_loop` (001 Fig. 5.1): workspace PD + gravity;
+* :func:`workspace_inverse_dynamics_loop` (001 ch. 5): workspace inverse dynamics;
+* :func:`joint_via_ik_loop` (001 ch. 5.1): the report's own scheme, IK at a lower
   rate → linear interpolation → joint control
-  (:func:`~drake_robctl.schemes.joint_via_ik.build_joint_via_ik_controller`).
+  (:func:`~drake_robctl.schemes.joint_via_ik.joint_via_ik_controller_blocks`).
 
-They share :func:`build_pose_tracking_scheme` (trajectory source → controller → Puma, with
+They share :func:`pose_tracking_loop` (trajectory source → controller → Puma, with
 the scopes), and the chapter's settings below, which are the defaults of the experiments
 ``ch5-*`` and of the pictures: :func:`chapter5_pose_trajectory` is the chapter's move, a
 ``ctraj`` between two tool poses that differ in position and orientation.
@@ -32,8 +32,8 @@ __all__ = [
     "Q_INITIAL", "TOOL_LENGTH", "DISPLACEMENT", "ROTATION", "MOVE_TIME", "CONTROL_PERIOD",
     "LOG_PERIOD", "KP_POSITION", "KP_ORIENTATION", "KD_POSITION", "KD_ORIENTATION", "OMEGA",
     "ZETA", "TOOL", "PD_KP", "PD_KD", "tool_transform", "pose_gains", "chapter5_pose_trajectory",
-    "build_pose_tracking_scheme", "build_workspace_pd_gravity_scheme",
-    "build_workspace_inverse_dynamics_scheme",
+    "pose_tracking_loop", "workspace_pd_gravity_loop",
+    "workspace_inverse_dynamics_loop",
 ]
 
 # ---------------------------------------------------------------------- the chapter's settings
@@ -95,7 +95,7 @@ def chapter5_pose_trajectory(q_initial=Q_INITIAL, tool_length: float = TOOL_LENG
 
 
 # ---------------------------------------------------------------------- the common loop
-def build_pose_tracking_scheme(name: str, trajectory: CartesianTrajectory, controller, *,
+def pose_tracking_loop(name: str, trajectory: CartesianTrajectory, controller, *,
                                q_initial=Q_INITIAL, log_period: float = LOG_PERIOD,
                                controller_name: str | None = None,
                                feedforward: bool = False, scopes=(), blocks=None,
@@ -167,7 +167,7 @@ def build_pose_tracking_scheme(name: str, trajectory: CartesianTrajectory, contr
 
 
 # ---------------------------------------------------------------------- the two workspace laws
-def build_workspace_pd_gravity_scheme(trajectory: CartesianTrajectory, kp=PD_KP, kd=PD_KD, *,
+def workspace_pd_gravity_loop(trajectory: CartesianTrajectory, kp=PD_KP, kd=PD_KD, *,
                                       tool=TOOL, orientation: str = "axis_angle",
                                       period: float | None = CONTROL_PERIOD, q_initial=Q_INITIAL,
                                       model_perturbation: PumaPerturbation | None = None,
@@ -206,17 +206,17 @@ def build_workspace_pd_gravity_scheme(trajectory: CartesianTrajectory, kp=PD_KP,
     Returns
     -------
     Scheme
-        Named ``ch5_workspace_pd_gravity``; see :func:`build_pose_tracking_scheme`.
+        Named ``ch5_workspace_pd_gravity``; see :func:`pose_tracking_loop`.
     """
     model = make_puma560_plant(perturbation=model_perturbation)
     controller = WorkspacePDGravityController(model, kp, kd, tool=tool, period=period,
                                               orientation=orientation)
-    return build_pose_tracking_scheme("ch5_workspace_pd_gravity", trajectory, controller,
+    return pose_tracking_loop("ch5_workspace_pd_gravity", trajectory, controller,
                                       q_initial=q_initial, log_period=log_period,
                                       controller_name="workspace_pd_gravity", models=(model,))
 
 
-def build_workspace_inverse_dynamics_scheme(trajectory: CartesianTrajectory,
+def workspace_inverse_dynamics_loop(trajectory: CartesianTrajectory,
                                             kp=OMEGA ** 2, kd=2.0 * ZETA * OMEGA, *,
                                             tool=TOOL, orientation: str = "axis_angle",
                                             period: float | None = CONTROL_PERIOD,
@@ -243,7 +243,7 @@ def build_workspace_inverse_dynamics_scheme(trajectory: CartesianTrajectory,
     kp, kd : float, array_like (6,) or (6, 6)
         Outer-loop gains (1/s², 1/s): ``ω²`` and ``2ζω`` for a critically damped loop.
     tool, orientation, period, q_initial, model_perturbation, log_period
-        As :func:`build_workspace_pd_gravity_scheme`.
+        As :func:`workspace_pd_gravity_loop`.
 
     Returns
     -------
@@ -254,7 +254,7 @@ def build_workspace_inverse_dynamics_scheme(trajectory: CartesianTrajectory,
     model = make_puma560_plant(perturbation=model_perturbation)
     controller = WorkspaceInverseDynamicsController(model, kp, kd, tool=tool, period=period,
                                                     orientation=orientation)
-    return build_pose_tracking_scheme(
+    return pose_tracking_loop(
         "ch5_workspace_inverse_dynamics", trajectory, controller, q_initial=q_initial,
         log_period=log_period, controller_name="workspace_inverse_dynamics", feedforward=True,
         scopes=("min_singular_value", "singularity_damping"), models=(model,))
