@@ -17,7 +17,7 @@ PACKAGE = "drake_robctl"
 #: Lowest first.  Each layer is a tuple of sibling units (a module or a package); a module
 #: belongs to the unit that is the longest prefix of its dotted name.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("drake_robctl", "validation", "atomic_io", "registry", "plants.puma560_data"),
+    ("drake_robctl", "validation", "atomic_io", "registry", "robot_data"),
     ("rotations",),
     ("kinematics",),
     ("plants", "simulation"),

@@ -28,7 +28,7 @@ from drake_robctl.planners import (
     to_joint_trajectory,
 )
 from drake_robctl.kinematics import puma560 as kin
-from drake_robctl.plants.puma560_data import JOINT_LIMITS, PUMA560_LINKS, qn
+from drake_robctl.robot_data.puma560 import JOINT_LIMITS, PUMA560_LINKS, qn
 
 Q0 = np.array([0.1, -0.4, 1.2, 0.0, 2.0, -1.0])
 QF = np.array([-0.7, 0.6, 1.2, 1.5, -0.5, 0.3])

@@ -7,7 +7,7 @@ import pytest
 
 from drake_robctl.kinematics import puma560 as kin
 from drake_robctl.plants.puma560 import fkine_plant, jacob0_plant, make_puma560_plant
-from drake_robctl.plants.puma560_data import JOINT_LIMITS
+from drake_robctl.robot_data.puma560 import JOINT_LIMITS
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from drake_robctl.kinematics import puma560 as kin
-from drake_robctl.plants.puma560_data import JOINT_LIMITS, PUMA560_LINKS, qn, qr, qs, qz
+from drake_robctl.robot_data.puma560 import JOINT_LIMITS, PUMA560_LINKS, qn, qr, qs, qz
 
 A2, A3 = PUMA560_LINKS[1].a, PUMA560_LINKS[2].a
 D3, D4 = PUMA560_LINKS[2].d, PUMA560_LINKS[3].d

@@ -38,7 +38,7 @@ from drake_robctl.plants.puma560 import (
     num_joints,
     perturbed_links,
 )
-from drake_robctl.plants.puma560_data import GRAVITY, JOINT_LIMITS, PUMA560_LINKS, qn, qr, qz
+from drake_robctl.robot_data.puma560 import GRAVITY, JOINT_LIMITS, PUMA560_LINKS, qn, qr, qz
 
 RTOL = 1e-9
 N_SAMPLES = 25

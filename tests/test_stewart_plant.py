@@ -11,7 +11,7 @@ from drake_robctl.controllers.stewart_pd import LegPDController
 from drake_robctl.kinematics.stewart import (INCH, generalized_force_from_wrench,
                                              inverse_kinematics, leg_forces_for_generalized_force,
                                              modified_jacobian_inverse, pose_from_inches)
-from drake_robctl.plants.puma560_data import GRAVITY
+from drake_robctl.robot_data.puma560 import GRAVITY
 from drake_robctl.plants.stewart import (PAYLOAD_MASS, LegLengthSensor, PlatformPoseSensor,
                                          StewartPlantParameters, StewartPlatform, StringPayload,
                                          TimedPayload, add_stewart_platform)

@@ -24,7 +24,7 @@ from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
 from drake_robctl.planners import CartesianTrajectory
 from drake_robctl.plants.puma560 import make_puma560_plant
-from drake_robctl.plants.puma560_data import PUMA560_LINKS
+from drake_robctl.robot_data.puma560 import PUMA560_LINKS
 from drake_robctl.rotations import orientation_error
 from drake_robctl.schemes import simulate_scheme
 from drake_robctl.schemes.joint_via_ik import joint_via_ik_controller_blocks, joint_via_ik_loop

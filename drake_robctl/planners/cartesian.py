@@ -464,7 +464,7 @@ def to_joint_trajectory(cart: CartesianTrajectory, *, q_start=None, config: str 
         On bad arguments (named in the message).
     """
     from drake_robctl.kinematics import puma560 as kin
-    from drake_robctl.plants.puma560_data import JOINT_LIMITS
+    from drake_robctl.robot_data.puma560 import JOINT_LIMITS
 
     if not isinstance(cart, CartesianTrajectory):
         raise ValueError(f"cart must be a CartesianTrajectory, got {type(cart).__name__}")

@@ -29,7 +29,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from drake_robctl.kinematics.puma560 import fkine
 from drake_robctl.planners.cartesian import cartesian_line, to_joint_trajectory
 from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajectory
-from drake_robctl.plants.puma560_data import NAMED_POSES
+from drake_robctl.robot_data.puma560 import NAMED_POSES
 from drake_robctl.validation import as_vector, check_positive
 
 __all__ = ["RECTANGLE_PLANES", "RECTANGLE_ORIENTATION", "RECTANGLE_CONFIG", "RectanglePath",

@@ -1,7 +1,7 @@
 r"""The Puma 560 as a Drake ``MultibodyPlant``: Corke's ``mdl_puma560``, exactly.
 
 The plant reproduces the rigid-body dynamics of Peter Corke's Robotics Toolbox model
-(:data:`~drake_robctl.plants.puma560_data.PUMA560_LINKS`, standard DH, base height 0,
+(:data:`~drake_robctl.robot_data.puma560.PUMA560_LINKS`, standard DH, base height 0,
 gravity 9.81 m/s² along −z of the base) including the drive model of Corke's ``rne``:
 
 .. math::
@@ -21,7 +21,7 @@ Structure
   (so ``link6`` is the flange frame of ``fkine``).  Revolute joints ``joint1`` ..
   ``joint6`` turn about :math:`z_{i-1}` with
   :math:`T_{i-1,i}(q_i) = R_z(q_i)\,T_z(d_i)\,T_x(a_i)\,R_x(\alpha_i)`; position limits from
-  :data:`~drake_robctl.plants.puma560_data.JOINT_LIMITS` (Drake enforces them only on
+  :data:`~drake_robctl.robot_data.puma560.JOINT_LIMITS` (Drake enforces them only on
   discrete plants).
 * Actuators ``joint1_motor`` .. ``joint6_motor`` carry ``rotor_inertia = Jm`` and
   ``gear_ratio = G``; Drake adds the reflected inertia :math:`J_m G^2` to the diagonal of the
@@ -101,7 +101,7 @@ from pydrake.multibody.tree import (
 )
 from pydrake.systems.framework import BasicVector, Context, DiagramBuilder, LeafSystem
 
-from drake_robctl.plants.puma560_data import GRAVITY, JOINT_LIMITS, PUMA560_LINKS, DHLink
+from drake_robctl.robot_data.puma560 import GRAVITY, JOINT_LIMITS, PUMA560_LINKS, DHLink
 from drake_robctl.plants.puma560_perturbation import (UNCERTAIN_PUMA, LinkPerturbation,
                                                   PumaPerturbation, _as_perturbation,
                                                   link2_perturbation, perturbed_links)

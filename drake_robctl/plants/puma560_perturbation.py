@@ -16,7 +16,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from drake_robctl.plants.puma560_data import PUMA560_LINKS, DHLink
+from drake_robctl.robot_data.puma560 import PUMA560_LINKS, DHLink
 from drake_robctl.validation import as_vector, check_positive
 
 _NUM_LINKS = len(PUMA560_LINKS)
@@ -175,7 +175,7 @@ def perturbed_links(perturbation: PumaPerturbation | None = None) -> tuple[DHLin
     Parameters
     ----------
     perturbation : PumaPerturbation or None
-        ``None`` returns :data:`~drake_robctl.plants.puma560_data.PUMA560_LINKS` unchanged.
+        ``None`` returns :data:`~drake_robctl.robot_data.puma560.PUMA560_LINKS` unchanged.
 
     Returns
     -------

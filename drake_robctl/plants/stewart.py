@@ -65,7 +65,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from drake_robctl.kinematics.stewart import (
     INCH, SPBM_GEOMETRY, StewartGeometry, _euler_axes, angular_velocity, inverse_kinematics,
     leg_vectors, modified_jacobian, modified_jacobian_inverse, rotation_matrix)
-from drake_robctl.plants.puma560_data import GRAVITY
+from drake_robctl.robot_data.puma560 import GRAVITY
 from drake_robctl.validation import as_gain_matrix, as_vector, check_positive
 
 __all__ = [

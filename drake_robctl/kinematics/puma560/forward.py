@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from drake_robctl.plants.puma560_data import PUMA560_LINKS
+from drake_robctl.robot_data.puma560 import PUMA560_LINKS
 
 __all__ = [
     "CONFIGURATIONS",

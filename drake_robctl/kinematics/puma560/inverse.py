@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_robctl.plants.puma560_data import JOINT_LIMITS
+from drake_robctl.robot_data.puma560 import JOINT_LIMITS
 from drake_robctl.rotations import orientation_error_into
 
 from .forward import (
