@@ -1,4 +1,4 @@
-"""The modules that register experiments, claims and block schemes (imported on first use)."""
+"""The modules that register experiments and claims, in report order (imported on first use)."""
 
 from __future__ import annotations
 

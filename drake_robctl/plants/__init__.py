@@ -1,1 +1,1 @@
-"""Plants: the simulated robots (Drake ``MultibodyPlant`` builders) and their data."""
+"""Plants: the simulated robots (Drake ``MultibodyPlant`` builders); their data is in ``robot_data``."""
