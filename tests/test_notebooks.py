@@ -41,4 +41,6 @@ def test_every_report_chapter_has_a_notebook_that_builds_through_the_schemes():
         assert number in by_number, f"chapter {chapter}: no notebook {number}_*.ipynb"
         nb = nbformat.read(by_number[number], as_version=4)
         code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
-        assert "drake_robctl.schemes" in code, f"{by_number[number].name} does not build through drake_robctl.schemes"
+        name = by_number[number].name
+        assert "drake_robctl.schemes" in code, f"{name} does not build through drake_robctl.schemes"
+        assert "DiagramBuilder" not in code, f"{name} wires a diagram of its own"
