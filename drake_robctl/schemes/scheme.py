@@ -76,10 +76,6 @@ class Scheme:
             self.initialize(context)
         return context
 
-    def simulate(self, duration: float, **kwargs) -> Logs:
-        """Same as :func:`simulate_scheme` (``self`` first)."""
-        return simulate_scheme(self, duration, **kwargs)
-
 
 class SchemeAssembly:
     """The one way builders assemble a :class:`Scheme`: named blocks, scopes, a plant.

@@ -13,7 +13,6 @@ Studies are registered with :func:`register_study` by the modules of :data:`STUD
 from __future__ import annotations
 
 import importlib
-
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
