@@ -14,7 +14,6 @@ from . import __version__
 from .atomic_io import atomic_write_json, atomic_write_text
 from .experiments.registry import ClaimResult, claims, experiments, get_experiment
 from .experiments.runner import RunResult, run_experiment
-from .sweeps.engine import run_sweep
 from .sweeps.studies import get_study, studies
 
 __all__ = ["ReportResult", "build_report", "judge_claims"]
@@ -30,6 +29,8 @@ class ReportResult:
 
 
 def _run_studies(out: Path, progress: bool, failures: dict) -> dict:
+    from .sweeps.engine import run_sweep  # pandas and Dask, only when studies run
+
     tables = {}
     for study in studies():
         try:
