@@ -2,7 +2,10 @@
 
 A run stages everything (figures, signals, animation, ``params.json``, ``metrics.json``)
 in a hidden temporary folder beside the target and moves it into place only when the
-experiment has finished, so a crash or Ctrl-C never leaves half-written metrics.
+experiment has finished, so a crash or Ctrl-C never leaves half-written metrics.  The staging
+folder is named ``.ID.tmp-PID@HOST-XXXX``; a process killed without a chance to clean up
+(``kill -9``, a power cut) leaves it behind, and the next run of ``ID`` into the same folder
+removes the ones whose process on this host is gone.
 """
 
 from __future__ import annotations
@@ -11,7 +14,7 @@ import json
 import math
 import os
 import shutil
-import tempfile
+import socket
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -21,11 +24,12 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
-from ..atomic_io import atomic_write_json, atomic_write_text, json_ready, replace_directory
+from ..atomic_io import (atomic_write_json, atomic_write_text, json_ready, make_staging_dir,
+                         replace_directory)
 from .registry import Experiment, get_experiment
 
 __all__ = ["RunContext", "RunResult", "run_experiment", "load_result", "short_run",
-           "is_up_to_date"]
+           "is_up_to_date", "remove_stale_staging"]
 
 
 def short_run() -> bool:
@@ -78,8 +82,25 @@ class RunContext:
         self.files.append(fname)
         return path
 
-    def save_signals(self, name: str, **arrays) -> Path:
-        """Save logged signals as a compressed NPZ (``name``.npz)."""
+    def save_signals(self, name: str = "signals", **arrays) -> Path:
+        """Save the run's logged signals (time series of the simulation) as ``signals.npz``.
+
+        Every experiment's logged signals are in a file of that one name, so a script reading
+        runs needs no per-experiment file names.  Arrays that are not logged signals (a
+        computed map, a table) go to :meth:`save_arrays` under a name of their own.
+
+        Raises
+        ------
+        ValueError
+            If ``name`` is not ``"signals"`` (kept as an argument for the callers' clarity).
+        """
+        if name not in ("signals", "signals.npz"):
+            raise ValueError(f"logged signals are always saved as signals.npz, not {name!r}; "
+                             "use save_arrays() for arrays that are not logged signals")
+        return self.save_arrays("signals", **arrays)
+
+    def save_arrays(self, name: str, **arrays) -> Path:
+        """Save named arrays as a compressed NPZ (``name``.npz)."""
         fname = name if name.endswith(".npz") else f"{name}.npz"
         np.savez_compressed(self.path(fname), **{k: np.asarray(v) for k, v in arrays.items()})
         self.files.append(fname)
@@ -159,6 +180,43 @@ def load_result(experiment_id: str, out: str | os.PathLike) -> RunResult:
                      float(run["elapsed_s"]), skipped=True)
 
 
+def _staging_prefix(experiment_id: str) -> str:
+    return f".{experiment_id}.tmp-"
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
+def remove_stale_staging(experiment_id: str, out: str | os.PathLike) -> list[Path]:
+    """Delete the staging folders of ``experiment_id`` in ``out`` left by dead processes.
+
+    Only folders made on this host whose process no longer exists are removed (a run in
+    progress in another process keeps its folder).  Returns the removed paths.
+    """
+    prefix = _staging_prefix(experiment_id)
+    host = socket.gethostname()
+    removed = []
+    try:
+        names = [n for n in os.listdir(out) if n.startswith(prefix)]
+    except OSError:
+        return removed
+    for name in names:
+        owner, _, _ = name[len(prefix):].rpartition("-")
+        pid, _, owner_host = owner.partition("@")
+        if owner_host != host or not pid.isdigit() or _process_alive(int(pid)):
+            continue
+        shutil.rmtree(Path(out) / name, ignore_errors=True)
+        removed.append(Path(out) / name)
+    return removed
+
+
 def run_experiment(experiment_id: str, overrides: Mapping[str, Any] | None = None,
                    out: str | os.PathLike = "results", *, animate: bool = True,
                    plots: bool = True, resume: bool = False) -> RunResult:
@@ -194,7 +252,9 @@ def run_experiment(experiment_id: str, overrides: Mapping[str, Any] | None = Non
     if resume and is_up_to_date(experiment_id, params, out):
         return load_result(experiment_id, out)
     out.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{experiment_id}.tmp-", dir=out))
+    remove_stale_staging(experiment_id, out)
+    staging = make_staging_dir(out, f"{_staging_prefix(experiment_id)}{os.getpid()}@"
+                                    f"{socket.gethostname()}-")
     ctx = RunContext(out_dir=staging, params=dict(params), animate=animate, plots=plots)
     start = time.perf_counter()
     try:
