@@ -2,10 +2,37 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 __all__ = ["as_gain_matrix", "as_vector", "as_rotation_matrix", "as_transform_matrix",
-           "check_positive", "check_finite", "check_in_range"]
+           "check_positive", "check_finite", "check_in_range", "as_float_array",
+           "parse_assignments"]
+
+
+def as_float_array(name: str, value) -> np.ndarray:
+    """``np.asarray(value, dtype=float)``, with a ``ValueError`` naming ``name`` when ``value``
+    is not numeric (text, ``None``, ragged nesting) instead of numpy's anonymous message."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}") from err
+
+
+def parse_assignments(items: Iterable[str] | None, option: str) -> dict[str, str]:
+    """``["k=v", ...]`` (repeated command-line options) as a dict, rejecting repeated keys."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"{option} expects key=value, got {item!r}")
+        if key in out:
+            raise ValueError(f"{option} gives {key!r} twice ({option} {key}={out[key]} and "
+                             f"{option} {item}); give each key once")
+        out[key] = value
+    return out
 
 #: Largest ``|R^T R - I|`` entry accepted for a rotation matrix.
 ROTATION_TOLERANCE = 1e-9
@@ -19,7 +46,7 @@ def as_vector(name: str, value, size: int | None = None) -> np.ndarray:
     ValueError
         If ``value`` is not 1-D, has the wrong size or holds NaN/inf; the message names ``name``.
     """
-    arr = np.asarray(value, dtype=float)
+    arr = as_float_array(name, value)
     if arr.ndim == 0 and size is not None:
         arr = np.full(size, float(arr))
     if arr.ndim != 1:
@@ -41,7 +68,7 @@ def as_gain_matrix(name: str, value, size: int, *, allow_semidefinite: bool = Fa
         If the gain has the wrong size, is not symmetric, or is not positive definite
         (positive semidefinite if ``allow_semidefinite``); the message names ``name``.
     """
-    arr = np.asarray(value, dtype=float)
+    arr = as_float_array(name, value)
     if arr.ndim == 0:
         arr = float(arr) * np.eye(size)
     elif arr.ndim == 1:
@@ -66,15 +93,22 @@ def as_gain_matrix(name: str, value, size: int, *, allow_semidefinite: bool = Fa
 
 
 def check_finite(name: str, value) -> None:
-    """Raise ``ValueError`` naming ``name`` if ``value`` holds NaN or inf."""
-    arr = np.asarray(value, dtype=float)
+    """Raise ``ValueError`` naming ``name`` if ``value`` holds NaN or inf (or is not numeric)."""
+    arr = as_float_array(name, value)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr!r}")
 
 
+def _as_float(name: str, value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"{name} must be a number, got {value!r}") from err
+
+
 def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
     """Return ``value`` as float, raising ``ValueError`` if it is not > 0 (>= 0 with ``allow_zero``)."""
-    v = float(value)
+    v = _as_float(name, value)
     if not np.isfinite(v) or (v < 0.0 if allow_zero else v <= 0.0):
         rng = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{name} must be {rng}, got {value!r}")
@@ -83,7 +117,7 @@ def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
 
 def check_in_range(name: str, value, low: float, high: float) -> float:
     """Return ``value`` as float, raising ``ValueError`` if it is outside ``[low, high]``."""
-    v = float(value)
+    v = _as_float(name, value)
     if not (low <= v <= high):
         raise ValueError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
     return v
@@ -110,7 +144,7 @@ def as_rotation_matrix(name: str, R) -> np.ndarray:
 
     if isinstance(R, RotationMatrix):
         return R.matrix()
-    arr = np.asarray(R, dtype=float)
+    arr = as_float_array(name, R)
     if arr.shape != (3, 3):
         raise ValueError(f"{name} must be a 3x3 rotation matrix or a RotationMatrix, got shape {arr.shape}")
     check_finite(name, arr)
@@ -143,7 +177,7 @@ def as_transform_matrix(name: str, T, *, allow_none: bool = False) -> np.ndarray
         return np.eye(4)
     if isinstance(T, RigidTransform):
         return T.GetAsMatrix4()
-    arr = np.array(T, dtype=float)
+    arr = np.array(as_float_array(name, T))
     if arr.shape != (4, 4):
         raise ValueError(f"{name} must be a 4x4 homogeneous transform or a RigidTransform, "
                          f"got shape {arr.shape}")

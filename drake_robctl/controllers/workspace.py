@@ -45,7 +45,12 @@ from pydrake.multibody.tree import Frame, JacobianWrtVariable
 
 from drake_robctl.controllers._model import ModelBasedController, validate_model_plant
 from drake_robctl.rotations import ORIENTATION_REPRESENTATIONS, orientation_error_into
-from drake_robctl.validation import as_gain_matrix, as_transform_matrix, check_positive
+from drake_robctl.validation import (
+    as_gain_matrix,
+    as_transform_matrix,
+    check_finite,
+    check_positive,
+)
 
 __all__ = [
     "damped_least_squares_inverse",
@@ -115,6 +120,7 @@ def damped_least_squares_inverse(J, singular_value_threshold: float = 0.04,
     J = np.asarray(J, dtype=float)
     if J.ndim != 2 or J.shape[0] != J.shape[1]:
         raise ValueError(f"J must be a square matrix, got shape {J.shape}")
+    check_finite("J (the Jacobian)", J)  # the SVD would fail with LinAlgError, naming nothing
     U, s, Vt = np.linalg.svd(J)
     gains, lam2 = _damped_gains(s, eps, lam_max)
     return (Vt.T * gains) @ U.T, float(s[-1]), lam2

@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from ..validation import parse_assignments
+
 __all__ = ["DISTRIBUTIONS", "Distribution", "Point", "SweepSpec", "parse_assignments",
            "grid_values", "check_keys"]
 
@@ -33,20 +35,6 @@ DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
     "normal": ("mean", "std"),
     "truncnormal": ("mean", "std", "low", "high"),
 }
-
-
-def parse_assignments(items: Iterable[str] | None, option: str) -> dict[str, str]:
-    """``["k=v", ...]`` (repeated command-line options) as a dict, rejecting repeated keys."""
-    out: dict[str, str] = {}
-    for item in items or []:
-        key, sep, value = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ValueError(f"{option} expects key=value, got {item!r}")
-        if key in out:
-            raise ValueError(f"{option} gives {key!r} twice")
-        out[key] = value
-    return out
 
 
 def _split_top_level(text: str) -> list[str]:
