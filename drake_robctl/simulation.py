@@ -4,11 +4,21 @@ The wrapper advances in chunks and checks the state between them, so that a simu
 whose state becomes NaN or grows without bound stops with a
 :class:`SimulationDivergedError` that says *when*, instead of hanging in ever-smaller
 integrator steps.  A wall-clock budget can be given for the same reason.
+
+Inside :func:`simulation_progress` (``robctl run`` uses it), a simulation that has taken more
+than a few seconds of wall time shows a tqdm bar in *simulated* time on stderr.  It is updated
+after the guard's checks between chunks (no extra chunks, at most two redraws a second), so it
+costs nothing measurable.
 """
 
 from __future__ import annotations
 
+import os
+import sys
+import threading
 import time as _time
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +27,13 @@ from pydrake.systems.framework import Context, Diagram
 
 from .validation import check_positive
 
-__all__ = ["SimulationDivergedError", "SimulationSettings", "simulate"]
+__all__ = [
+    "PROGRESS_AFTER_ENV",
+    "SimulationDivergedError",
+    "SimulationSettings",
+    "simulate",
+    "simulation_progress",
+]
 
 
 class SimulationDivergedError(RuntimeError):
@@ -64,6 +80,93 @@ class SimulationSettings:
     state_bound: float = 1e6
     chunks: int = 200
     wall_timeout: float | None = None
+
+
+
+#: Environment variable: wall seconds before a simulation shows its progress bar (default 3).
+PROGRESS_AFTER_ENV = "ROBCTL_PROGRESS_AFTER"
+_DEFAULT_PROGRESS_AFTER = 3.0
+#: Wall seconds a simulation waits before showing its bar; None: no bar (outside the block).
+_PROGRESS_AFTER: ContextVar[float | None] = ContextVar("robctl_progress_after", default=None)
+
+
+def _progress_after_from_env() -> float:
+    text = os.environ.get(PROGRESS_AFTER_ENV, "").strip()
+    if not text:
+        return _DEFAULT_PROGRESS_AFTER
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not value >= 0.0:  # also NaN
+        raise ValueError(f"{PROGRESS_AFTER_ENV} must be a number of seconds >= 0, got {text!r}")
+    return value
+
+
+@contextmanager
+def simulation_progress(enabled: bool = True, after: float | None = None):
+    """Show a progress bar in simulated time for each long simulation run inside the block.
+
+    Parameters
+    ----------
+    enabled : bool
+        False: no bar (the block does nothing).
+    after : float, optional
+        Wall seconds a simulation runs before its bar appears (a short run never shows one);
+        default ``$ROBCTL_PROGRESS_AFTER`` or 3.
+    """
+    if enabled:
+        after = _progress_after_from_env() if after is None else check_positive(
+            "after", after, allow_zero=True)
+    token = _PROGRESS_AFTER.set(after if enabled else None)
+    try:
+        yield
+    finally:
+        _PROGRESS_AFTER.reset(token)
+
+
+class _SimulationBar:
+    """A tqdm bar over ``duration`` simulated seconds that appears after ``after`` wall seconds.
+
+    The simulated time is set after each guard chunk (:meth:`update`); a daemon thread redraws
+    the bar twice a second once it is shown, so that a run of a few long chunks (or one)
+    still shows its wall time passing.  The thread only redraws: it never touches the
+    simulator, and between redraws it sleeps.
+    """
+
+    REFRESH = 0.5  # s of wall time between redraws
+
+    def __init__(self, duration: float, after: float):
+        from tqdm.auto import tqdm
+
+        self._after = after
+        self._start = _time.monotonic()
+        self._bar = tqdm(total=duration, desc="simulating", delay=after, mininterval=self.REFRESH,
+                         leave=False, file=sys.stderr, dynamic_ncols=True,
+                         bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.4g} of "
+                                    "{total:.4g} s simulated [{elapsed}<{remaining}]")
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._redraw, name="robctl-progress", daemon=True)
+        self._thread.start()
+
+    def _redraw(self) -> None:
+        while not self._stop.wait(self.REFRESH):
+            if _time.monotonic() - self._start >= self._after:
+                self._bar.refresh()
+
+    def update(self, t: float) -> None:
+        self._bar.update(t - self._bar.n)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join()
+        self._bar.close()
+
+
+def _progress_bar(duration: float) -> _SimulationBar | None:
+    """The bar of a simulation, or None outside :func:`simulation_progress`."""
+    after = _PROGRESS_AFTER.get()
+    return None if after is None else _SimulationBar(duration, after)
 
 
 def _state_vector(context: Context) -> np.ndarray:
@@ -118,22 +221,29 @@ def simulate(diagram: Diagram, duration: float, *, context: Context | None = Non
         simulator.Initialize()
     except RuntimeError as err:  # an integrator or system error at t0
         raise SimulationDivergedError(t0, str(err)) from err
-    for k in range(1, settings.chunks + 1):
-        t_next = t0 + duration * k / settings.chunks
-        try:
-            simulator.AdvanceTo(t_next)
-        except RuntimeError as err:
-            raise SimulationDivergedError(root.get_time(), str(err)) from err
-        x = _state_vector(root)
-        if not np.all(np.isfinite(x)):
-            raise SimulationDivergedError(root.get_time(), "the state is not finite (NaN or inf)")
-        if x.size and np.abs(x).max() > settings.state_bound:
-            raise SimulationDivergedError(
-                root.get_time(), f"|state| = {np.abs(x).max():.3g} exceeds state_bound = "
-                                 f"{settings.state_bound:g}")
-        if settings.wall_timeout is not None and _time.monotonic() - start > settings.wall_timeout:
-            raise SimulationDivergedError(
-                root.get_time(), f"wall-clock budget of {settings.wall_timeout:g} s exceeded")
-        if progress is not None:
-            progress(root.get_time() - t0, duration)
+    bar = _progress_bar(duration)
+    try:
+        for k in range(1, settings.chunks + 1):
+            t_next = t0 + duration * k / settings.chunks
+            try:
+                simulator.AdvanceTo(t_next)
+            except RuntimeError as err:
+                raise SimulationDivergedError(root.get_time(), str(err)) from err
+            x = _state_vector(root)
+            if not np.all(np.isfinite(x)):
+                raise SimulationDivergedError(root.get_time(), "the state is not finite (NaN or inf)")
+            if x.size and np.abs(x).max() > settings.state_bound:
+                raise SimulationDivergedError(
+                    root.get_time(), f"|state| = {np.abs(x).max():.3g} exceeds state_bound = "
+                                     f"{settings.state_bound:g}")
+            if settings.wall_timeout is not None and _time.monotonic() - start > settings.wall_timeout:
+                raise SimulationDivergedError(
+                    root.get_time(), f"wall-clock budget of {settings.wall_timeout:g} s exceeded")
+            if progress is not None:
+                progress(root.get_time() - t0, duration)
+            if bar is not None:
+                bar.update(root.get_time() - t0)
+    finally:
+        if bar is not None:
+            bar.close()
     return simulator
