@@ -4,6 +4,7 @@
 
     robctl sweep ID [--grid K=V1,V2,...] [--sample K=DIST] [--samples N] [--seed S]
                     [--set K=V] [--out DIR] [--workers N | --scheduler tcp://HOST:PORT]
+                    [--scheduler-timeout S]
                     [--import MODULE] [--retry-failed] [--metrics M1,M2] [--group COL]
                     [--no-plots] [--no-progress]
     robctl sweep --list                      registered studies
@@ -40,6 +41,8 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                        help="worker processes of the local Dask cluster (default: cores)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="use an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    parser.add_argument("--scheduler-timeout", type=float, default=None, metavar="S",
+                        help="seconds to wait for --scheduler before giving up (default 10)")
     parser.add_argument("--import", dest="imports", action="append", default=[],
                         metavar="MODULE", help="module to import (here and in the workers) "
                                                "that registers experiments or studies")
@@ -66,7 +69,7 @@ def add_sweep_command(subparsers) -> argparse.ArgumentParser:
 
 
 def _cmd_sweep(args) -> int:
-    from .engine import import_modules, run_sweep
+    from .engine import DEFAULT_SCHEDULER_TIMEOUT, import_modules, run_sweep
     from .spec import parse_assignments
     from .studies import studies
 
@@ -86,7 +89,9 @@ def _cmd_sweep(args) -> int:
                    workers=args.workers, scheduler=args.scheduler,
                    progress=not args.no_progress, imports=args.imports,
                    retry_failed=args.retry_failed, plots=not args.no_plots, metrics=metrics,
-                   group=args.group)
+                   group=args.group,
+                   timeout=(args.scheduler_timeout if args.scheduler_timeout is not None
+                            else DEFAULT_SCHEDULER_TIMEOUT))
     a = df.attrs
     print(f"sweep {args.id}: {a['total']} rows, {a['runs']} runs (ran {a['ran']}, "
           f"skipped {a['skipped']}, lost {a['lost']}); {a['failed']} failed rows; "

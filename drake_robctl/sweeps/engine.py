@@ -36,16 +36,18 @@ from typing import Any
 import pandas as pd
 
 from .. import __version__
-from ..atomic_io import atomic_write_json, json_ready
+from ..atomic_io import atomic_write_json, check_output_dir, json_ready
 from ..experiments.registry import Experiment, UnknownExperimentError, experiments, get_experiment
 from ..experiments.runner import short_run
+from ..validation import check_positive
 from .spec import SweepSpec
 from .store import ResultStore, RunRecord, canonical_json, run_key
 from .studies import Arm, Study, studies
 from .summary import write_summary
 
 __all__ = ["PlannedRun", "SweepPlan", "plan_sweep", "execute_run", "run_sweep", "build_table",
-           "default_workers", "import_modules"]
+           "default_workers", "import_modules", "SchedulerUnreachableError",
+           "DEFAULT_SCHEDULER_TIMEOUT"]
 
 #: Columns of the sweep table that are not parameters or metrics.
 RESERVED_COLUMNS = ("arm", "experiment", "sample", "status", "error", "elapsed", "key")
@@ -251,12 +253,34 @@ def execute_run(experiment_id: str, params: Mapping[str, Any], imports: Sequence
     return outcome
 
 
+#: Seconds to wait for an existing scheduler (``--scheduler-timeout``) unless told otherwise.
+DEFAULT_SCHEDULER_TIMEOUT = 10.0
+#: Seconds to wait for the client's connection to a local cluster it has just started.
+_LOCAL_CONNECT_TIMEOUT = 60.0
+
+
+class SchedulerUnreachableError(ConnectionError):
+    """No connection to the Dask scheduler given by ``scheduler`` within the timeout."""
+
+
+def _connect(scheduler: str, timeout: float):
+    from distributed import Client
+
+    try:
+        return Client(scheduler, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError) as err:  # refused, unknown host, no answer in time
+        raise SchedulerUnreachableError(
+            f"cannot connect to the Dask scheduler at {scheduler} within {timeout:g} s "
+            f"(--scheduler-timeout); is it running and reachable? ({type(err).__name__}: "
+            f"{err})") from err
+
+
 @contextmanager
 def _client(workers: int | None, scheduler: str | None, n_tasks: int, timeout: float):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        with Client(scheduler, timeout=timeout, set_as_default=False) as client:
+        with _connect(scheduler, timeout) as client:
             yield client
         return
     import dask
@@ -271,7 +295,8 @@ def _client(workers: int | None, scheduler: str | None, n_tasks: int, timeout: f
                                dashboard_address=None, silence_logs=logging.ERROR,
                                # the scheduler's HTTP routes on a free port, not 8787
                                scheduler_kwargs={"dashboard_address": ":0"})
-    with cluster, Client(cluster, timeout=timeout, set_as_default=False) as client:
+    with cluster, Client(cluster, timeout=max(timeout, _LOCAL_CONNECT_TIMEOUT),
+                         set_as_default=False) as client:
         yield client
 
 
@@ -385,7 +410,7 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
               scheduler: str | None = None, progress: bool = True, imports: Sequence[str] = (),
               retry_failed: bool = False, plots: bool = True,
               metrics: Sequence[str] | None = None, group: str | None = None,
-              timeout: float = 60.0) -> pd.DataFrame:
+              timeout: float = DEFAULT_SCHEDULER_TIMEOUT) -> pd.DataFrame:
     """Run a parameter sweep or Monte-Carlo study on Dask, resuming from ``out``.
 
     Parameters
@@ -429,7 +454,8 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
     group : str, optional
         Column the plots group by (default: ``arm`` for a study, none otherwise).
     timeout : float
-        Seconds to wait for the scheduler connection.
+        Seconds to wait for the connection to an existing ``scheduler`` (> 0); the error then
+        says it is unreachable.
 
     Returns
     -------
@@ -443,6 +469,10 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
     ------
     UnknownExperimentError, ValueError
         Before anything runs, for an unknown id, key, metric or a rejected value.
+    OutputPathError
+        Before anything runs, if ``out`` is a file or cannot be created or written.
+    SchedulerUnreachableError
+        If ``scheduler`` does not answer within ``timeout``.
     KeyboardInterrupt
         After cancelling the runs in flight and closing the cluster; finished runs are kept.
     """
@@ -450,6 +480,7 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
         raise ValueError("give either workers (a local cluster) or scheduler, not both")
     if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    check_positive("timeout (--scheduler-timeout)", timeout)
     plan = plan_sweep(experiment_id_or_study, grid=grid, samples=samples, n_samples=n_samples,
                       seed=seed, overrides=overrides, imports=imports)
     metrics = list(metrics) if metrics is not None else (list(plan.default_metrics) or None)
@@ -463,6 +494,7 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
     if group is not None and group not in groupable:
         raise ValueError(f"cannot group by {group!r}; valid: {', '.join(groupable)}")
     out = Path(out) if out is not None else Path("sweeps") / plan.id
+    check_output_dir(out)
     store = ResultStore(out)
     atomic_write_json(out / "sweep.json", plan.manifest())
     keys = plan.keys
