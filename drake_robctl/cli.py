@@ -9,6 +9,12 @@
     robctl diagrams [--out D]                render every block scheme to D/*.svg
     robctl sweep ID [--grid k=v1,v2] [--sample k=dist --samples N] [--scheduler ADDR]
                                              parameter sweep / Monte-Carlo study on Dask
+
+A user's mistake (an unknown id or parameter, a bad value, an ``--out`` that cannot be
+written) and a failure of the environment (an unreachable Dask scheduler, a full disk) end in
+one line on stderr, ``robctl: error: ...``, never a traceback (``robctl --debug ...`` shows
+it).  Exit codes: 0 success, 1 a run or the environment failed, 2 bad input, 130 interrupted
+(Ctrl-C), 143 terminated (SIGTERM); an interrupted or terminated run leaves no partial folder.
 """
 
 from __future__ import annotations
@@ -16,19 +22,27 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
+import traceback
 
-__all__ = ["main"]
+from .atomic_io import OutputPathError, check_output_dir
+from .validation import parse_assignments
+
+__all__ = ["Terminated", "main"]
+
+
+class Terminated(SystemExit):
+    """Raised in the main thread on SIGTERM, so that ``finally`` and clean-up code run (an
+    unhandled SIGTERM kills Python at once and leaves the staging folder of a run behind)."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated(128 + signum)
 
 
 def _parse_sets(items: list[str] | None) -> dict[str, str]:
-    out: dict[str, str] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ValueError(f"--set expects key=value, got {item!r}")
-        key, value = item.split("=", 1)
-        out[key.strip()] = value
-    return out
+    return parse_assignments(items, "--set")
 
 
 def _cmd_list(args) -> int:
@@ -66,15 +80,22 @@ def _cmd_show(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    from .experiments.registry import get_experiment
     from .experiments.runner import run_experiment
+    from .simulation import simulation_progress
 
-    res = run_experiment(args.id, _parse_sets(args.set), args.out, animate=not args.no_animation)
+    overrides = _parse_sets(args.set)
+    get_experiment(args.id).resolve(overrides)  # bad ids and values before touching --out
+    check_output_dir(args.out)
+    with simulation_progress(enabled=not args.no_progress):
+        res = run_experiment(args.id, overrides, args.out, animate=not args.no_animation)
     print(json.dumps(res.metrics, indent=2))
     print(f"wrote {res.out_dir} ({res.elapsed:.1f} s)", file=sys.stderr)
     return 0
 
 
 def _cmd_report(args) -> int:
+    check_output_dir(args.out)
     from .report import build_report
 
     rep = build_report(args.out, only=args.only, overrides=_parse_sets(args.set),
@@ -87,6 +108,7 @@ def _cmd_report(args) -> int:
 
 
 def _cmd_diagrams(args) -> int:
+    check_output_dir(args.out)
     from .schemes.render import render_schemes
 
     paths = render_schemes(args.out, only=args.only)
@@ -97,6 +119,8 @@ def _cmd_diagrams(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="robctl", description="drake_robctl: classic robot-control "
                                      "schemes as Drake diagrams")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error (after the one-line message)")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list registered experiments").set_defaults(func=_cmd_list)
     p = sub.add_parser("show", help="show an experiment's parameters, metrics and claims")
@@ -107,6 +131,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
     p.add_argument("--out", default="results", help="parent output folder (default: results)")
     p.add_argument("--no-animation", action="store_true", help="skip the Meshcat HTML animation")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (shown in simulated time once a simulation has taken "
+                        "more than ROBCTL_PROGRESS_AFTER s of wall time, default 3)")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("report", help="run every experiment and write the HTML report")
     p.add_argument("--out", default="report")
@@ -128,19 +155,50 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _os_error_message(err: OSError) -> str:
+    """``what: where`` of an OS error, without its class name or errno."""
+    if isinstance(err, OutputPathError) or not err.strerror:
+        return str(err)
+    where = " -> ".join(f"{str(f)!r}" for f in (err.filename, err.filename2) if f is not None)
+    return f"{err.strerror}: {where}" if where else err.strerror
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = None
     try:
-        return int(args.func(args) or 0)
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (main() called from a thread): keep the default
+        pass
+    status, message, error = 0, None, None
+    try:
+        status = int(args.func(args) or 0)
     except (KeyError, ValueError) as err:
+        error = err
         msg = err.args[0] if isinstance(err, KeyError) and err.args else err
-        print(f"robctl: error: {msg}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("robctl: interrupted (finished runs are kept in the store)", file=sys.stderr)
-        return 130
+        status, message = 2, f"error: {msg}"
+    except OutputPathError as err:
+        error = err
+        status, message = 2, f"error: {err}"
+    except OSError as err:  # the environment: a full disk, an unreachable scheduler, ...
+        error = err
+        status, message = 1, f"error: {_os_error_message(err)}"
+    except KeyboardInterrupt as err:
+        error = err
+        status, message = 130, "interrupted (finished runs are kept)"
+    except Terminated as err:
+        error = err
+        status, message = int(err.code), "terminated by SIGTERM (finished runs are kept)"
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    if message is not None:
+        if args.debug:
+            traceback.print_exception(error)
+        print(f"robctl: {message}", file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover
