@@ -122,6 +122,9 @@ def test_siso_step_load_rejected_only_with_observer_and_tracking_unchanged(out):
     assert m["steady_state_error_without_observer"] == pytest.approx(0.05, rel=1e-3)
     assert m["disturbance_estimate_final"] == pytest.approx(1.0, rel=1e-4)
     assert (out / "dob-siso-step-load" / "step_load_response.png").exists()
+    # the logged signals are in signals.npz, as in every experiment, and agree with the metric
+    signals = np.load(out / "dob-siso-step-load" / "signals.npz")
+    assert abs(signals["error_without_observer"][-1]) == pytest.approx(0.05, rel=1e-3)
 
 
 def test_siso_step_load_with_mismatched_inertia_changes_tracking(out):
@@ -177,7 +180,7 @@ def test_pd_alone_static_sag_is_gravity_over_servo_stiffness(out):
     predicted = kin.fkine(q)[:3, 3] - kin.fkine(q0)[:3, 3]
     run_experiment("dob-rect-pd", {"duration": path.start_hold}, out / "sag", animate=False,
                    plots=False)
-    e = np.load(out / "sag" / "dob-rect-pd" / "rectangle_run.npz")["error"][-1]
+    e = np.load(out / "sag" / "dob-rect-pd" / "signals.npz")["error"][-1]
     assert np.linalg.norm(predicted) > 0.01
     np.testing.assert_allclose(e, predicted, atol=2e-3 * np.linalg.norm(predicted))
 
@@ -228,9 +231,9 @@ def test_rectangle_run_with_plots_and_animation_writes_fig8_files(out):
                          plots=True)
     folder = res.out_dir
     for name in ("cartesian_errors.png", "joint_errors.png", "torques.png", "rectangle_path.png",
-                 "rectangle_run.npz", "animation.html"):
+                 "signals.npz", "animation.html"):
         assert (folder / name).exists(), name
-    data = np.load(folder / "rectangle_run.npz")
+    data = np.load(folder / "signals.npz")
     assert data["q"].shape[1] == 6 and data["error"].shape[1] == 3
 
 

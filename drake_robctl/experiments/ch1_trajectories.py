@@ -35,7 +35,14 @@ from ..planners.puma_report_paths import (
     chapter1_path,
 )
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Parameter, register_claim
+from .registry import (
+    MAX_SAMPLES,
+    MAX_SIMULATED_TIME,
+    Claim,
+    ClaimResult,
+    Parameter,
+    register_claim,
+)
 from .skeleton import define_experiment
 
 __all__ = ["joint_path_study", "joint_path_metrics", "ik_convergence_study",
@@ -155,9 +162,10 @@ def _path_experiment(kind: str, q5: float):
                          manipulability=res["manipulability"], iterations=res["iterations"])
         save_puma_animation(ctx, res["t"], res["q"])
 
-    common = (Parameter("duration", CHAPTER1_DURATION, "s", "time to travel the path", low=1e-3),
+    common = (Parameter("duration", CHAPTER1_DURATION, "s", "time to travel the path",
+                        low=1e-3, high=MAX_SIMULATED_TIME),
               Parameter("samples", CHAPTER1_SAMPLES, "", "number of path samples (the report's "
-                        "n_step)", low=3),
+                        "n_step)", low=3, high=MAX_SAMPLES),
               Parameter("q5", q5, "rad", "wrist angle held along the path (q4 = q6 = 0)"))
     if kind == "line":
         geometry = (Parameter("start", CHAPTER1_LINE["start"], "m", "start point of the segment"),
@@ -307,7 +315,7 @@ define_experiment(
     description=("Numerical IK (damped least squares) warm-started along (1) a radial line that "
                  "leaves the workspace, through the elbow singularity, and (2) a wrist motion "
                  "through q5 = 0; failures, reasons and iterations against the manipulability."),
-    parameters=(Parameter("samples", 121, "", "samples on each path", low=3),
+    parameters=(Parameter("samples", 121, "", "samples on each path", low=3, high=MAX_SAMPLES),
                 Parameter("radial_start", (0.55, -0.15005, 0.0), "m", "start of the radial line"),
                 Parameter("azimuth", 0.0, "rad", "direction of the radial line in the x-y plane"),
                 Parameter("radial_length", 0.6, "m", "length of the radial line", low=1e-3),

@@ -46,7 +46,7 @@ from ..schemes import simulate_scheme
 from ..schemes.joint_space import joint_signals, pd_gravity_loop
 from ..simulation import SimulationSettings
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Parameter, register_claim
+from .registry import MAX_SIMULATED_TIME, Claim, ClaimResult, Parameter, register_claim
 from .skeleton import define_experiment
 
 __all__ = ["pd_gravity_study", "pd_gravity_metrics", "PD_GRAVITY_CASES", "SETTLING_THRESHOLD"]
@@ -166,9 +166,9 @@ def _experiment(suffix: str):
     label = section.split("(")[1].rstrip(")")
     parameters = (
         Parameter("duration", duration, "s", "simulated time: the path, then its end point held",
-                  low=1e-3),
+                  low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("trajectory_time", CHAPTER1_DURATION, "s", "time to travel the chapter 1 path",
-                  low=1e-3),
+                  low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("path", "line", "", "chapter 1 path tracked", choices=("line", "circle")),
         Parameter("kp", kp, "N·m/rad", "proportional gain Kp = kp·I", low=1e-9),
         Parameter("kd", kd, "N·m·s/rad", "derivative gain Kd = kd·I", low=1e-9),

@@ -40,7 +40,7 @@ from ..schemes import simulate_scheme
 from ..schemes.joint_space import inverse_dynamics_loop, joint_signals
 from ..simulation import SimulationSettings
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Parameter, register_claim
+from .registry import MAX_SIMULATED_TIME, Claim, ClaimResult, Parameter, register_claim
 from .skeleton import define_experiment
 
 __all__ = ["inverse_dynamics_study", "inverse_dynamics_metrics", "move_parameters",
@@ -55,8 +55,9 @@ def move_parameters(*, duration: float, link2_mass_scale: float, link2_inertia_s
     """Parameters shared by the chapter 3 and chapter 4 experiments (the move and the robot)."""
     return (
         Parameter("duration", duration, "s", "simulated time: the move, then its end point held",
-                  low=1e-3),
-        Parameter("trajectory_time", 2.0, "s", "duration of the jtraj move", low=1e-3),
+                  low=1e-3, high=MAX_SIMULATED_TIME),
+        Parameter("trajectory_time", 2.0, "s", "duration of the jtraj move",
+                  low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("q_init", Q_INIT, "rad", "start configuration"),
         Parameter("q_final", Q_FINAL, "rad", "end configuration"),
         Parameter("kp", 400.0, "1/s²", "outer-loop proportional gain Kp = kp·I", low=1e-9),

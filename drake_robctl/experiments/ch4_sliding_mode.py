@@ -74,7 +74,8 @@ from ..schemes.joint_space import initial_context, joint_signals, sliding_mode_l
 from ..simulation import SimulationSettings
 from .ch3_inverse_dynamics import move_parameters, plot_tracking, record_tracking
 from .common import joint_figure
-from .registry import Claim, ClaimResult, Parameter, register_claim
+from .registry import (MAX_SAMPLES, MAX_SIMULATED_TIME, Claim, ClaimResult, Parameter,
+                       register_claim)
 from .skeleton import define_experiment
 
 __all__ = ["design_rho", "sliding_mode_study", "sliding_mode_metrics", "SLIDING_MODE_CASES",
@@ -252,14 +253,15 @@ def _experiment(suffix: str):
         Parameter("rho_velocity_error", 0.1, "rad/s", "half-width of the velocity-error box of "
                   "the ρ rule", low=0.0),
         Parameter("rho_error_samples", 10, "", "random errors per trajectory sample (ρ rule)",
-                  low=0),
+                  low=0, high=MAX_SAMPLES),
         Parameter("boundary_layer", 0.0, "rad·s", "explicit boundary layer ε on ‖z‖ (0: use "
                   "boundary_layer_scale)", low=0.0),
         Parameter("boundary_layer_scale", kappa, "", "ε = scale·ρ·Ts·λmax(Q22) (0 with "
                   "boundary_layer 0: pure switching)", low=0.0),
         Parameter("reaching_velocity_error", 0.1, "rad/s", "initial velocity error of the "
                   "reaching run (0: no reaching run)", low=0.0),
-        Parameter("reaching_duration", 0.5, "s", "length of the reaching run", low=1e-3),
+        Parameter("reaching_duration", 0.5, "s", "length of the reaching run",
+                  low=1e-3, high=MAX_SIMULATED_TIME),
     )
     return define_experiment(
         id=f"ch4-sliding-mode-{suffix}",

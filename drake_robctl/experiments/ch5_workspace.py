@@ -64,7 +64,14 @@ from ..schemes import joint_via_ik as ik_scheme
 from ..schemes import workspace as ws
 from ..simulation import SimulationSettings
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Parameter, register_claim
+from .registry import (
+    MAX_RATE,
+    MAX_SIMULATED_TIME,
+    Claim,
+    ClaimResult,
+    Parameter,
+    register_claim,
+)
 from .skeleton import define_experiment
 
 __all__ = ["KINDS", "WorkspaceRun", "study", "measure", "pose_errors", "time_per_step"]
@@ -335,7 +342,8 @@ def record(run: WorkspaceRun, params: dict, ctx) -> None:
 
 # ------------------------------------------------------------------ parameters and registration
 _COMMON = (
-    Parameter("duration", 2.0 * ws.MOVE_TIME, "s", "simulated time (move, then hold the final pose)", low=1e-3),
+    Parameter("duration", 2.0 * ws.MOVE_TIME, "s", "simulated time (move, then hold the final pose)",
+              low=1e-3, high=MAX_SIMULATED_TIME),
     Parameter("move_fraction", 0.5, "", "fraction of the duration taken by the ctraj move", low=0.01, high=1.0),
     Parameter("q_initial", ws.Q_INITIAL, "rad", "initial configuration (start pose and IK branch)"),
     Parameter("tool_length", ws.TOOL_LENGTH, "m", "tool frame offset along z6 from the flange", low=0.0),
@@ -344,7 +352,7 @@ _COMMON = (
     Parameter("control_period", ws.CONTROL_PERIOD, "s", "sample period of every control law (zero-order hold)",
               low=1e-5),
     Parameter("log_rate", 1.0 / ws.LOG_PERIOD, "Hz", "rate of the logged signals (and of the timing samples)",
-              low=1.0),
+              low=1.0, high=MAX_RATE),
 )
 _PD_GAINS = (
     Parameter("kp_position", ws.KP_POSITION, "N/m", "workspace stiffness on the position error", low=1e-9),
@@ -363,7 +371,8 @@ _ORIENTATION = (
               choices=("axis_angle", "quaternion")),
 )
 _IK_PARAMS = (
-    Parameter("ik_rate", ik_scheme.IK_RATE, "Hz", "rate of the sampled inverse kinematics", low=1e-3),
+    Parameter("ik_rate", ik_scheme.IK_RATE, "Hz", "rate of the sampled inverse kinematics",
+              low=1e-3, high=MAX_RATE),
     Parameter("joint_controller", "pd_gravity", "", "joint-space controller after the IK",
               choices=ik_scheme.JOINT_LAWS),
     Parameter("joint_kp", ik_scheme.JOINT_KP, "N·m/rad", "joint PD + gravity proportional gains"),

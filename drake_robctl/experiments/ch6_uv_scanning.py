@@ -48,7 +48,8 @@ from ..schemes import joint_via_ik as ik_scheme
 from ..schemes import uv_scan as uv
 from ..simulation import SimulationSettings
 from .common import joint_figure, save_puma_animation
-from .registry import Claim, ClaimResult, Parameter, register_claim
+from .registry import (MAX_GRID_POINTS, MAX_RATE, MAX_SIMULATED_TIME, Claim, ClaimResult,
+                       Parameter, register_claim)
 from .skeleton import define_experiment
 
 __all__ = ["KINDS", "TILES", "UVScanRun", "surface_from_params", "plan_from_params", "study",
@@ -385,13 +386,15 @@ def _floats(values) -> tuple[float, ...]:
 
 _TABLE, _DRUM = uv.TABLE, uv.DRUM
 _COMMON = (
-    Parameter("passes", 0, "", "number of passes; 0 = the fewest that leave no gap", low=0),
+    Parameter("passes", 0, "", "number of passes; 0 = the fewest that leave no gap",
+              low=0, high=MAX_GRID_POINTS),
     Parameter("margin", uv.MARGIN, "m", "minimum overlap of adjacent footprints", low=0.0),
     Parameter("config", "auto", "", "IK branch of the scan ('auto': first feasible of run, ruf, ...)",
               choices=("auto", "run", "ruf", "rdn", "rdf", "lun", "luf", "ldn", "ldf")),
-    Parameter("sample_rate", uv.SAMPLE_RATE, "Hz", "rate of the planned pose samples converted by IK", low=1.0),
+    Parameter("sample_rate", uv.SAMPLE_RATE, "Hz", "rate of the planned pose samples converted by IK",
+              low=1.0, high=MAX_RATE),
     Parameter("coverage_rate", uv.COVERAGE_RATE, "Hz", "rate of the planned / logged samples used for coverage",
-              low=1.0),
+              low=1.0, high=MAX_RATE),
     Parameter("controller", "inverse_dynamics", "", "joint-space controller tracking the scan",
               choices=("inverse_dynamics", "pd_gravity")),
     Parameter("model", "nominal", "", "controller's model of the robot", choices=("nominal", "uncertain")),
@@ -403,19 +406,23 @@ _COMMON = (
 )
 
 _PLANE = (
-    Parameter("duration", 30.0, "s", "scan duration (simulated time)", low=1e-2),
+    Parameter("duration", 30.0, "s", "scan duration (simulated time)",
+              low=1e-2, high=MAX_SIMULATED_TIME),
     Parameter("plane_centre", _floats(_TABLE.centre), "m", "centre of the rectangle (a table top)"),
     Parameter("plane_normal", _floats(_TABLE.normal), "", "outward normal (the lamp's side)"),
     Parameter("plane_u_axis", _floats(_TABLE.u_axis), "", "direction of the passes (projected on the plane)"),
     Parameter("plane_length", _TABLE.length, "m", "side along the passes", low=1e-3),
     Parameter("plane_width", _TABLE.width, "m", "side across the passes", low=1e-3),
     Parameter("distance", uv.TABLE_DISTANCE, "m", "lamp distance from the surface", low=1e-3),
-    Parameter("grid_u", 120, "", "coverage grid points along the passes", low=2),
-    Parameter("grid_v", 90, "", "coverage grid points across the passes", low=2),
+    Parameter("grid_u", 120, "", "coverage grid points along the passes",
+              low=2, high=MAX_GRID_POINTS),
+    Parameter("grid_v", 90, "", "coverage grid points across the passes",
+              low=2, high=MAX_GRID_POINTS),
 )
 
 _CYLINDER = (
-    Parameter("duration", 30.0, "s", "scan duration (simulated time)", low=1e-2),
+    Parameter("duration", 30.0, "s", "scan duration (simulated time)",
+              low=1e-2, high=MAX_SIMULATED_TIME),
     Parameter("cylinder_axis_point", _floats(_DRUM.axis_point), "m", "point of the axis at height 0"),
     Parameter("cylinder_axis", _floats(_DRUM.axis), "", "axis direction"),
     Parameter("cylinder_reference", _floats(_DRUM.reference), "", "direction of angle 0"),
@@ -424,8 +431,9 @@ _CYLINDER = (
     Parameter("angle_end", _DRUM.angle_end, "rad", "end angle of the arc"),
     Parameter("cylinder_height", _DRUM.height, "m", "height of the patch along the axis", low=1e-3),
     Parameter("distance", uv.DRUM_DISTANCE, "m", "lamp distance from the surface", low=1e-3),
-    Parameter("grid_u", 110, "", "coverage grid points along the arc", low=2),
-    Parameter("grid_v", 100, "", "coverage grid points along the height", low=2),
+    Parameter("grid_u", 110, "", "coverage grid points along the arc", low=2, high=MAX_GRID_POINTS),
+    Parameter("grid_v", 100, "", "coverage grid points along the height",
+              low=2, high=MAX_GRID_POINTS),
 )
 
 _METRICS = ("coverage_planned", "coverage_executed", "distance_error_max", "normal_error_max",

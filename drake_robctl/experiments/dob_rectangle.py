@@ -72,6 +72,7 @@ from drake_robctl.analysis.sampled_loop import (
 from drake_robctl.experiments import dob_figures as figures
 from drake_robctl.experiments.common import save_puma_animation
 from drake_robctl.experiments.registry import (
+    MAX_SIMULATED_TIME,
     Claim,
     ClaimResult,
     Parameter,
@@ -155,7 +156,8 @@ def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
     d = _TASK
     return (
         Parameter("duration", DEFAULT_DURATION, "s",
-                  "simulated time (the default covers holds and the whole rectangle)", low=1e-3),
+                  "simulated time (the default covers holds and the whole rectangle)",
+                  low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("omega_r", float(omega_r), "1/s", "observer gain Kr = bandwidth (0: P-D alone)",
                   low=0.0),
         Parameter("period", float(period), "s", "controller sample period Ts", low=1e-5, high=0.05),
@@ -180,10 +182,12 @@ def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
                   choices=tuple(RECTANGLE_PLANES)),
         Parameter("speed", d.speed, "m/s", "cruise speed along the sides", low=1e-3),
         Parameter("ramp_time", d.ramp_time, "s",
-                  "constant acceleration/deceleration time at each corner", low=1e-3),
+                  "constant acceleration/deceleration time at each corner",
+                  low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("start_hold", d.start_hold, "s", "rest on the first corner before moving",
-                  low=0.0),
-        Parameter("end_hold", d.end_hold, "s", "rest after the last side", low=0.0),
+                  low=0.0, high=MAX_SIMULATED_TIME),
+        Parameter("end_hold", d.end_hold, "s", "rest after the last side",
+                  low=0.0, high=MAX_SIMULATED_TIME),
         Parameter("path_rate", d.path_rate, "Hz", "IK sampling rate of the path (quintic "
                   "Hermite interpolation between samples)", low=10.0, high=5000.0),
         Parameter("accuracy", 1e-8, "", "integrator target accuracy (RK3, steps <= Ts)",
@@ -327,7 +331,7 @@ def rectangle_metrics(study: RectangleStudy, params: dict) -> dict:
 
 
 def _record(study: RectangleStudy, params: dict, ctx) -> None:
-    ctx.save_signals("rectangle_run", t=study.t, q=study.q, qdot=study.qdot,
+    ctx.save_signals("signals", t=study.t, q=study.q, qdot=study.qdot,
                      q_desired=study.q_desired, position=study.position,
                      position_desired=study.position - study.error, error=study.error,
                      torque=study.torque, disturbance_estimate=study.disturbance_estimate,

@@ -32,6 +32,7 @@ import numpy as np
 from drake_robctl.analysis import dob_sensitivity as ds
 from drake_robctl.experiments import dob_figures as figures
 from drake_robctl.experiments.registry import (
+    MAX_SIMULATED_TIME,
     Claim,
     ClaimResult,
     Parameter,
@@ -162,11 +163,12 @@ def sensitivity_metrics(study: SensitivityStudy, params: dict) -> dict:
 
 
 def _record_sensitivity(study: SensitivityStudy, params: dict, ctx) -> None:
-    # The Fig. 6 roots (~10 MB) go with the figures only: sweeps run without plots.
+    # The Fig. 6 roots (~10 MB) go with the figures only: sweeps run without plots.  They are a
+    # computed map over (δ, W, β), not logged signals (nothing is simulated): not signals.npz.
     if ctx.plots:
         g6 = study.grid_fig6
-        ctx.save_signals("sensitivity_grid", delta=g6.delta_values, w=g6.bandwidth_ratios,
-                         beta=g6.beta_values, roots=g6.roots, nominal_roots=g6.nominal_roots)
+        ctx.save_arrays("sensitivity_grid", delta=g6.delta_values, w=g6.bandwidth_ratios,
+                        beta=g6.beta_values, roots=g6.roots, nominal_roots=g6.nominal_roots)
 
 
 define_experiment(
@@ -207,7 +209,7 @@ STEP_LOAD_METRICS = (
 
 _STEP_LOAD_PARAMETERS = (
     Parameter("duration", FIG3_SETTINGS["duration"], "s", "simulated time (must exceed load_time)",
-              low=1e-3),
+              low=1e-3, high=MAX_SIMULATED_TIME),
     Parameter("inertia", FIG3_SETTINGS["inertia"], "kg·m²", "true rotor inertia M", low=1e-6),
     Parameter("inertia_estimate_scale", 1.0, "", "M̂/M (1: exact model)", low=0.05, high=20.0),
     Parameter("omega_n", FIG3_SETTINGS["omega_n"], "rad/s",
@@ -216,12 +218,13 @@ _STEP_LOAD_PARAMETERS = (
     Parameter("omega_r", FIG3_SETTINGS["omega_r"], "1/s", "observer bandwidth ωr", low=1e-3),
     Parameter("load_torque", FIG3_SETTINGS["load_torque"], "N·m", "size of the step load τ_L"),
     Parameter("load_time", FIG3_SETTINGS["load_time"], "s", "time of the load step (after the move)",
-              low=0.0),
+              low=0.0, high=MAX_SIMULATED_TIME),
     Parameter("move_amplitude", FIG3_SETTINGS["move_amplitude"], "rad",
               "rest-to-rest move q_d: 0 → amplitude"),
-    Parameter("move_start", FIG3_SETTINGS["move_start"], "s", "start of the move", low=0.0),
+    Parameter("move_start", FIG3_SETTINGS["move_start"], "s", "start of the move",
+              low=0.0, high=MAX_SIMULATED_TIME),
     Parameter("move_duration", FIG3_SETTINGS["move_duration"], "s",
-              "duration of the (quintic) move", low=1e-3),
+              "duration of the (quintic) move", low=1e-3, high=MAX_SIMULATED_TIME),
     Parameter("damping", 0.0, "N·m·s/rad", "plant viscous friction B (unknown to the controller)",
               low=0.0),
     Parameter("stiffness", 0.0, "N·m/rad", "plant restoring stiffness K (unknown)", low=0.0),
@@ -333,7 +336,7 @@ def step_load_metrics(study: StepLoadStudy, params: dict) -> dict:
 
 
 def _record_step_load(study: StepLoadStudy, params: dict, ctx) -> None:
-    ctx.save_signals("siso_step_load", **study.signals)
+    ctx.save_signals("signals", **study.signals)
 
 
 define_experiment(

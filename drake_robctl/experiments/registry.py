@@ -18,10 +18,22 @@ from typing import Any
 from ..registry import Registry, UnknownIdError
 
 __all__ = [
+    "MAX_SIMULATED_TIME", "MAX_RATE", "MAX_SAMPLES", "MAX_GRID_POINTS",
     "Parameter", "Experiment", "Claim", "ClaimResult", "UnknownExperimentError",
     "UnknownParameterError", "register", "register_claim", "get_experiment",
     "experiments", "claims", "claim_metric", "EXPERIMENTS", "CLAIMS",
 ]
+
+
+#: Upper bound of every simulated time (durations, holds, ramps; s): 10 simulated minutes,
+#: 20-60 times the defaults; beyond it a run takes hours with no result a user wants.
+MAX_SIMULATED_TIME = 600.0
+#: Upper bound of sampling and logging rates (Hz): 10 kHz, 50-200 times the defaults.
+MAX_RATE = 1.0e4
+#: Upper bound of sample counts along a path or per random test (each one an IK or a solve).
+MAX_SAMPLES = 10_000
+#: Upper bound of points (or passes) along one axis of an evaluation grid.
+MAX_GRID_POINTS = 1_000
 
 
 class UnknownExperimentError(UnknownIdError):

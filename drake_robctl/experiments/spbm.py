@@ -79,7 +79,8 @@ from ..plants.stewart import POUND
 from ..schemes import Logs, Scheme
 from ..schemes.stewart import (FIXED_GAINS, PayloadStep, default_adaptation_rates,
                                simulate_spbm, spbm_joint_space_loop, spbm_signals)
-from .registry import Claim, ClaimResult, Parameter, claim_metric, get_experiment, register_claim
+from .registry import (MAX_SIMULATED_TIME, Claim, ClaimResult, Parameter,
+                       claim_metric, get_experiment, register_claim)
 from .runner import is_up_to_date, load_result
 from .skeleton import define_experiment
 from .spbm_figures import (animate_case, circle_figures, common_figures, paper_table_figure,
@@ -188,7 +189,7 @@ def _case_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
     full = round((_V if kind == "vertical" else _C).duration, 9)
     ps = [
         Parameter("duration", full, "s", f"simulated time (default: the whole path, {full:.2f} s)",
-                  low=1e-3),
+                  low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("payload_mass_lb", 15.0, "lb", "payload block mass (0: no payload)", low=0.0,
                   high=100.0),
         Parameter("kp", float(FIXED_GAINS[0]), "N/m",
@@ -212,20 +213,24 @@ def _case_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
             Parameter("zf_in", round(_V.zf / INCH, 9), "in", "turn-around height zf in {B}",
                       low=1.0),
             Parameter("speed_in_s", round(_V.speed / INCH, 9), "in/s", "cruise speed v", low=1e-3),
-            Parameter("dwell", _V.dwell, "s", "rest at zf before the way back", low=0.0),
-            Parameter("end_hold", _V.end_hold, "s", "rest at the end", low=0.0),
+            Parameter("dwell", _V.dwell, "s", "rest at zf before the way back",
+                      low=0.0, high=MAX_SIMULATED_TIME),
+            Parameter("end_hold", _V.end_hold, "s", "rest at the end",
+                      low=0.0, high=MAX_SIMULATED_TIME),
         ]
     else:
         ps += [
-            Parameter("load_time", 10.0, "s", "time the block's supports are removed", low=0.0),
+            Parameter("load_time", 10.0, "s", "time the block's supports are removed",
+                      low=0.0, high=MAX_SIMULATED_TIME),
             Parameter("radius_in", round(_C.radius / INCH, 9), "in", "circle radius R", low=0.01),
             Parameter("angular_speed", _C.angular_speed, "rad/s", "cruise angular speed ω",
                       low=1e-3),
             Parameter("accel_time", round(_C.accel_time, 9), "s",
                       "acceleration time t1 (not printed; default: a quarter circle at 10 s)",
-                      low=1e-3),
+                      low=1e-3, high=MAX_SIMULATED_TIME),
             Parameter("z_in", round(_C.z / INCH, 9), "in", "height of the circle in {B}", low=1.0),
-            Parameter("end_hold", _C.end_hold, "s", "rest at the end", low=0.0),
+            Parameter("end_hold", _C.end_hold, "s", "rest at the end",
+                      low=0.0, high=MAX_SIMULATED_TIME),
         ]
     ps += [
         Parameter("start", "equilibrium", "",
@@ -482,7 +487,7 @@ define_experiment(
                  "tables.json and tables.csv."),
     parameters=(
         Parameter("duration", 0.0, "s", "simulated time of every case (0: each case's whole "
-                  "path, 36.2 s vertical and 31.1 s circle)", low=0.0),
+                  "path, 36.2 s vertical and 31.1 s circle)", low=0.0, high=MAX_SIMULATED_TIME),
         Parameter("payload_mass_lb", 15.0, "lb", "payload block mass (0: no payload)", low=0.0,
                   high=100.0),
         Parameter("kp", float(FIXED_GAINS[0]), "N/m", "fixed gain / Kp(0): Kp = kp·I", low=1e-6),

@@ -4,15 +4,26 @@ One :class:`~pydrake.geometry.Meshcat` server is shared per process (each instan
 port); every animation clears it, replays the positions through a
 :class:`~pydrake.geometry.MeshcatVisualizer` into a recording, and exports
 ``Meshcat.StaticHtml()`` (which embeds the viewer, so the file opens offline).
+
+Drake's Meshcat always serves its page (there is no server-less mode), but nobody connects to
+it here: it listens on ``localhost`` only, and its "Meshcat listening for connections at ..."
+announcement is silenced, since the user only gets the static HTML files.
 """
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.geometry import (
+    Meshcat,
+    MeshcatParams,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Role,
+)
 from pydrake.systems.framework import DiagramBuilder
 
 from ..atomic_io import atomic_write_text
@@ -23,10 +34,16 @@ _MESHCAT: Meshcat | None = None
 
 
 def shared_meshcat() -> Meshcat:
-    """The process-wide Meshcat instance (created on first use)."""
+    """The process-wide Meshcat instance (created on first use, on localhost, quietly)."""
     global _MESHCAT
     if _MESHCAT is None:
-        _MESHCAT = Meshcat()
+        drake_log = logging.getLogger("drake")  # pydrake routes Drake's log here
+        level = drake_log.level
+        drake_log.setLevel(logging.WARNING)  # only the "listening at ..." line is INFO
+        try:
+            _MESHCAT = Meshcat(MeshcatParams(host="localhost"))
+        finally:
+            drake_log.setLevel(level)
     return _MESHCAT
 
 
