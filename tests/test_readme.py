@@ -11,10 +11,14 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
 
 
-def test_readme_python_example_runs_and_shows_the_uncertain_model_error():
+def test_readme_python_example_runs_and_shows_the_uncertain_model_error(capsys):
     code = re.search(r"```python\n(.*?)```", README, re.S).group(1)
     namespace: dict = {}
     exec(compile(code, "README.md", "exec"), namespace)
+    printed = capsys.readouterr().out
+    final = namespace["run"]["error"][-1]
+    assert "final error (rad):" in printed  # a user running the example sees the result
+    assert f"{np.round(final, 5)}" in printed
     scheme, logs = namespace["scheme"], namespace["logs"]
     assert "drake_robctl.schemes" in code
     plant = scheme.plant
