@@ -187,10 +187,10 @@ def main(argv: list[str] | None = None) -> int:
         status, message = 1, f"error: {_os_error_message(err)}"
     except KeyboardInterrupt as err:
         error = err
-        status, message = 130, "interrupted (finished runs are kept)"
+        status, message = 130, "interrupted (finished runs are kept in the store)"
     except Terminated as err:
         error = err
-        status, message = int(err.code), "terminated by SIGTERM (finished runs are kept)"
+        status, message = int(err.code), "terminated by SIGTERM (finished runs are kept in the store)"
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
