@@ -57,7 +57,7 @@ def _env(**extra) -> dict:
 
 
 def robctl(*args, cwd, timeout=240, umask=None, **env) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "drake_robctl.cli", *args], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "drake_robctl.cli", *args], cwd=cwd, check=False,
                           env=_env(**env), capture_output=True, text=True, timeout=timeout,
                           preexec_fn=(lambda: os.umask(umask)) if umask is not None else None)
 
