@@ -6,7 +6,7 @@
     robctl show ID                           parameters (defaults, units), metrics, claims
     robctl run ID [--set k=v ...] [--out D]  run one experiment into D/ID
     robctl report [--out D] [--only ID ...]  run everything, write D/index.html
-    robctl diagrams [--out D]                render every block scheme to D/*.svg
+    robctl diagrams [--out D]                render every block scheme to D/*.svg, *.png
     robctl sweep ID [--grid k=v1,v2] [--sample k=dist --samples N] [--scheduler ADDR]
                                              parameter sweep / Monte-Carlo study on Dask
 """
@@ -118,7 +118,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-studies", action="store_true",
                    help="skip the robustness studies (run by default in a full report)")
     p.set_defaults(func=_cmd_report)
-    p = sub.add_parser("diagrams", help="render every block scheme as SVG with an index")
+    p = sub.add_parser("diagrams", help="render every block scheme as SVG and PNG with an index")
     p.add_argument("--out", default="diagrams")
     p.add_argument("--only", nargs="+", metavar="NAME")
     p.set_defaults(func=_cmd_diagrams)

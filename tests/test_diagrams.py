@@ -9,7 +9,7 @@ import pytest
 
 from drake_robctl.schemes import Scheme
 from drake_robctl.schemes.catalog import CATALOG, SCHEMES, UnknownSchemeError
-from drake_robctl.schemes.render import index_markdown, render_schemes
+from drake_robctl.schemes.render import FORMATS, index_markdown, render_schemes
 
 DIAGRAMS = Path(__file__).resolve().parents[1] / "diagrams"
 
@@ -52,9 +52,12 @@ def test_catalog_covers_the_three_documents_with_unique_names():
 
 
 def test_committed_pictures_equal_a_fresh_render(tmp_path):
+    # SVG and PNG byte for byte: the DOT text depends only on the scheme, and Graphviz
+    # renders both formats deterministically (no timestamps, fixed fonts on this machine).
     render_schemes(tmp_path, progress=False)
-    fresh = {p.name: p.read_bytes() for p in tmp_path.glob("*.svg")}
-    committed = {p.name: p.read_bytes() for p in DIAGRAMS.glob("*.svg")}
+    fresh = {p.name: p.read_bytes() for fmt in FORMATS for p in tmp_path.glob(f"*.{fmt}")}
+    committed = {p.name: p.read_bytes() for fmt in FORMATS for p in DIAGRAMS.glob(f"*.{fmt}")}
+    assert set(FORMATS) == {"svg", "png"}
     assert sorted(committed) == sorted(fresh), "run `robctl diagrams` (pictures added or removed)"
     stale = [name for name in fresh if fresh[name] != committed[name]]
     assert not stale, f"run `robctl diagrams`: {stale} differ from a fresh render"

@@ -1,4 +1,10 @@
-"""Rendering the catalog's block schemes into a folder of pictures with an index."""
+"""Rendering the catalog's block schemes: pictures (SVG, PNG) with an index, and the SVG of one.
+
+Every picture is :meth:`Scheme.svg <drake_robctl.schemes.Scheme.svg>`'s block scheme of the
+live diagram (:mod:`drake_robctl.visualization.block_scheme`), drawn at the catalog entry's
+``max_depth`` and captioned with its document and figure.  ``robctl diagrams`` is
+:func:`render_schemes`.
+"""
 
 from __future__ import annotations
 
@@ -8,26 +14,87 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from ..atomic_io import atomic_write_text
-from ..visualization.diagram_render import render_diagram
-from .catalog import CATALOG, SchemeEntry
+from ..visualization.block_scheme import (
+    block_scheme_dot,
+    block_scheme_svg,
+    render_block_scheme,
+)
+from .catalog import CATALOG, SCHEMES, SchemeEntry
+from .scheme import Scheme
+from .titles import SIGNALS, scheme_titles
 
-__all__ = ["render_schemes", "index_markdown"]
+__all__ = ["render_schemes", "index_markdown", "scheme_dot", "scheme_svg", "caption",
+           "picture_options"]
+
+#: The formats written for every scheme (the first is the one the index shows).
+FORMATS = ("svg", "png")
+
+
+def caption(entry: SchemeEntry) -> str:
+    """The picture's caption: document, figure and the scheme's name."""
+    return f"Document {entry.document}, {entry.figure}: {entry.name}"
+
+
+def picture_options(entry: SchemeEntry, scheme: Scheme) -> dict:
+    """The options of :func:`~drake_robctl.visualization.block_scheme.block_scheme_dot` that
+    draw ``scheme`` (built by ``entry``) as its picture."""
+    return {"max_depth": entry.max_depth, "titles": scheme_titles(scheme.diagram),
+            "signals": SIGNALS, "caption": caption(entry)}
+
+
+def scheme_dot(name: str) -> str:
+    """The DOT text of catalog scheme ``name`` as the pictures draw it.
+
+    Raises
+    ------
+    UnknownSchemeError
+        For a name not in the catalog (the message lists the valid ones).
+    """
+    entry = SCHEMES.get(name)
+    scheme = entry.build()
+    return block_scheme_dot(scheme.diagram, **picture_options(entry, scheme))
+
+
+def scheme_svg(name: str) -> str:
+    """The SVG text of catalog scheme ``name`` (what ``diagrams/<name>.svg`` holds), for a
+    notebook (``IPython.display.SVG(scheme_svg("sliding_mode"))``) or a report page.
+
+    Raises
+    ------
+    UnknownSchemeError
+        For a name not in the catalog (the message lists the valid ones).
+    """
+    entry = SCHEMES.get(name)
+    scheme = entry.build()
+    return block_scheme_svg(scheme.diagram, **picture_options(entry, scheme))
 
 
 def index_markdown(entries: Sequence[SchemeEntry] = CATALOG) -> str:
-    """``INDEX.md``: one row per scheme, the picture, the document and figure it mirrors."""
+    """``INDEX.md``: per scheme, its document, figure and title, and the picture itself."""
     lines = ["# Block schemes", "",
-             "Rendered from the live Drake diagrams by `robctl diagrams` (do not edit by hand).", "",
+             ("Rendered from the live Drake diagrams by `robctl diagrams` (do not edit by hand): "
+              "blocks titled by their role (class name small), lines by their signal, scopes as "
+              "small yellow blocks, feedback lines blue."), "",
              "| picture | document | mirrors | scheme |", "|---|---|---|---|"]
     for s in entries:
-        lines.append(f"| [{s.name}.svg]({s.name}.svg) | {s.document} | {s.figure} | {s.title} |")
+        files = " · ".join(f"[{fmt.upper()}]({s.name}.{fmt})" for fmt in FORMATS)
+        lines.append(f"| [{s.name}](#{s.name.replace('_', '-')}) ({files}) | {s.document} | "
+                     f"{s.figure} | {s.title} |")
+    for s in entries:
+        lines += ["", f"## {s.name}", "", f"Document {s.document}, {s.figure}: {s.title}", "",
+                  f"![{s.name}]({s.name}.svg)"]
     return "\n".join(lines) + "\n"
 
 
 def render_schemes(out: str | Path = "diagrams", *, only: Sequence[str] | None = None,
                    entries: Sequence[SchemeEntry] = CATALOG, progress: bool = True) -> list[Path]:
-    """Build every catalog scheme (or ``only`` these) and render it to ``out/<name>.svg``;
-    write ``out/INDEX.md`` for all of ``entries``.
+    """Build every catalog scheme (or ``only`` these), render it to ``out/<name>.svg`` and
+    ``out/<name>.png``, and write ``out/INDEX.md`` for all of ``entries``.
+
+    Returns
+    -------
+    list of Path
+        The SVG files written.
 
     Raises
     ------
@@ -44,7 +111,9 @@ def render_schemes(out: str | Path = "diagrams", *, only: Sequence[str] | None =
     paths = []
     for entry in tqdm(chosen, desc="diagrams", unit="scheme", disable=not progress):
         scheme = entry.build()
-        paths.append(render_diagram(scheme.diagram, out / f"{entry.name}.svg",
-                                    max_depth=entry.max_depth))
+        options = picture_options(entry, scheme)
+        written = [render_block_scheme(scheme.diagram, out / f"{entry.name}.{fmt}", **options)
+                   for fmt in FORMATS]
+        paths.append(written[0])
     atomic_write_text(out / "INDEX.md", index_markdown(entries))
     return paths

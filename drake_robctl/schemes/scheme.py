@@ -8,6 +8,11 @@ runs any :class:`Scheme` and returns its scopes as one :class:`Logs` value.
 
 Scopes are ``VectorLogSink`` blocks named ``<signal>_log``; the signal name is the key of
 :attr:`Scheme.scopes` and of :class:`Logs` (``logs["state"]``, or ``logs.state``).
+
+Each block also has a title, its role in the figure ("Puma 560", "PD + gravity"): the
+``title=`` of :meth:`SchemeAssembly.add`, else :func:`~drake_robctl.schemes.titles.default_title`.
+The titles only reach the picture (:meth:`Scheme.svg`, a notebook shows a scheme inline),
+never the simulation.
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ from pydrake.systems.primitives import VectorLogSink
 
 from ..simulation import SimulationSettings, simulate
 from ..validation import check_positive
+from ..visualization.block_scheme import block_scheme_svg
+from .titles import SIGNALS, TITLES_ATTRIBUTE, default_title, scheme_titles
 
 __all__ = ["Scheme", "SchemeAssembly", "Logs", "simulate_scheme"]
 
@@ -51,6 +58,8 @@ class Scheme:
     info : dict
         What the scheme was built from and a run needs to read its logs (trajectory, gains,
         periods): never results.
+    titles : dict
+        ``block name -> title`` (its role in the figure) of the diagram's own blocks.
     """
 
     diagram: Diagram
@@ -60,6 +69,7 @@ class Scheme:
     models: tuple = ()
     initialize: Callable[[Context], None] | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    titles: dict[str, str] = field(default_factory=dict)
 
     @property
     def plant(self):
@@ -75,6 +85,18 @@ class Scheme:
         if self.initialize is not None:
             self.initialize(context)
         return context
+
+    def svg(self, *, max_depth: int = 1, caption: str | None = None) -> str:
+        """The scheme drawn as a block scheme (SVG text): blocks titled by role, lines by
+        signal, nested diagrams expanded below ``max_depth``
+        (:func:`~drake_robctl.visualization.block_scheme.block_scheme_dot`)."""
+        return block_scheme_svg(self.diagram, max_depth=max_depth,
+                                titles=scheme_titles(self.diagram), signals=SIGNALS,
+                                caption=caption)
+
+    def _repr_svg_(self) -> str:
+        # A notebook cell ending in a scheme shows its picture.
+        return self.svg()
 
 
 class SchemeAssembly:
@@ -98,27 +120,33 @@ class SchemeAssembly:
         self.blocks: dict[str, System] = {}
         self.scopes: dict[str, VectorLogSink] = {}
         self.models: list = []
+        self.titles: dict[str, str] = {}
 
-    def add(self, role: str, system: System, *, name: str | None = None) -> System:
-        """Add ``system`` as block ``name`` (default ``role``), reachable as ``blocks[role]``."""
+    def add(self, role: str, system: System, *, name: str | None = None,
+            title: str | None = None) -> System:
+        """Add ``system`` as block ``name`` (default ``role``), reachable as ``blocks[role]``,
+        titled ``title`` in the picture (default :func:`~.titles.default_title` of the name)."""
         if role in self.blocks:
             raise ValueError(f"scheme {self.name!r} already has a block {role!r}")
         block = self.builder.AddNamedSystem(name or role, system)
         self.blocks[role] = block
+        self.titles[block.get_name()] = title or default_title(block.get_name())
         return block
 
-    def add_plant(self, name: str, plant) -> Any:
+    def add_plant(self, name: str, plant, *, title: str | None = None) -> Any:
         """Add the simulated plant ``plant`` as block ``name`` (also one of :attr:`blocks`)."""
-        self.plants[name] = self.add(name, plant)
+        self.plants[name] = self.add(name, plant, title=title)
         return self.plants[name]
 
-    def record(self, role: str, system: System, *, plant: bool = False) -> System:
+    def record(self, role: str, system: System, *, plant: bool = False,
+               title: str | None = None) -> System:
         """Record a block that a Drake helper already added to :attr:`builder` (e.g.
         ``AddMultibodyPlant``, ``MeshcatVisualizer.AddToBuilder``) under ``role``; with
         ``plant=True`` it is also a simulated plant (keyed by its own name)."""
         if role in self.blocks:
             raise ValueError(f"scheme {self.name!r} already has a block {role!r}")
         self.blocks[role] = system
+        self.titles[system.get_name()] = title or default_title(system.get_name())
         if plant:
             self.plants[system.get_name()] = system
         return system
@@ -144,8 +172,11 @@ class SchemeAssembly:
               info: Mapping[str, Any] | None = None) -> Scheme:
         diagram = self.builder.Build()
         diagram.set_name(self.name)
+        # The titles travel with the diagram, so that a scheme nested as another's block
+        # (a controller drawn as its blocks) is drawn with them too.
+        setattr(diagram, TITLES_ATTRIBUTE, dict(self.titles))
         return Scheme(diagram, dict(self.plants), dict(self.blocks), dict(self.scopes),
-                      tuple(self.models), initialize, dict(info or {}))
+                      tuple(self.models), initialize, dict(info or {}), dict(self.titles))
 
 
 @dataclass(frozen=True)
