@@ -66,7 +66,7 @@ SIGNALS: dict[str, str] = {
     "desired_pose": "x<SUB>d</SUB>",
     "desired_spatial_velocity": "ẋ<SUB>d</SUB>",
     "desired_spatial_acceleration": "ẍ<SUB>d</SUB>",
-    "min_singular_value": "σ<SUB>min</SUB>(J)",
+    "min_singular_value": "σ<SUB>min</SUB>",
     "singularity_damping": "λ",
     # Stewart platform
     "desired_pose_state": "X<SUB>d</SUB>, Ẋ<SUB>d</SUB>",
