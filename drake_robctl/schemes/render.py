@@ -78,7 +78,7 @@ def index_markdown(entries: Sequence[SchemeEntry] = CATALOG) -> str:
              "| picture | document | mirrors | scheme |", "|---|---|---|---|"]
     for s in entries:
         files = " · ".join(f"[{fmt.upper()}]({s.name}.{fmt})" for fmt in FORMATS)
-        lines.append(f"| [{s.name}](#{s.name.replace('_', '-')}) ({files}) | {s.document} | "
+        lines.append(f"| [{s.name}](#{s.name}) ({files}) | {s.document} | "
                      f"{s.figure} | {s.title} |")
     for s in entries:
         lines += ["", f"## {s.name}", "", f"Document {s.document}, {s.figure}: {s.title}", "",

@@ -401,13 +401,13 @@ def _node_shape(block: Block, signals) -> str:
 
 
 def _end(block: Block, port: int | None, side: str) -> str:
+    """A line's end in DOT: the port's cell, else the block; out of its right side, into its
+    left side (signal flow left to right, a feedback line loops back around)."""
     compass = "e" if side == "o" else "w"
-    if port is None or block.kind not in ("block", "plant", "diagram"):
-        return block.id
     ports = block.outputs if side == "o" else block.inputs
-    if len(ports) > 1:
+    if port is not None and block.kind in ("block", "plant", "diagram") and len(ports) > 1:
         return f"{block.id}:{side}{port}:{compass}"
-    return block.id
+    return f"{block.id}:{compass}"
 
 
 def block_scheme_dot(diagram: Diagram, *, max_depth: int = 1,
