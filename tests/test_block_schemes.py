@@ -326,3 +326,14 @@ def test_titles_travel_with_a_nested_scheme():
     outer = builder.Build()
     assert scheme_titles(outer)["inner/gain"] == "K"
     assert scheme_titles(outer)["inner/negate"] == "−1"
+
+
+def test_render_diagram_writes_the_block_scheme_and_names_a_bad_suffix(tmp_path):
+    from drake_robctl.visualization.diagram_render import render_diagram
+
+    diagram = _loop().diagram
+    svg = render_diagram(diagram, tmp_path / "loop.svg").read_text()
+    assert svg == block_scheme_svg(diagram)
+    assert render_diagram(diagram, tmp_path / "loop.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(ValueError, match=r"\.svg, \.png or \.pdf"):
+        render_diagram(diagram, tmp_path / "loop.gif")
