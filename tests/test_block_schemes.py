@@ -230,7 +230,7 @@ def test_figures_read_like_the_documents():
 
     # Fig. 4.1: jtraj → sliding-mode controller → Puma 560, scopes of z and V.
     words, labels, nodes = texts("sliding_mode")
-    assert {"joint trajectory", "sliding mode (robust)", "Puma 560"} <= words
+    assert {"jtraj", "sliding mode (robust)", "Puma 560"} <= words
     assert {"z", "V", "u"} <= labels
     assert sum("scope" in c for c, _ in nodes.values()) == len(_scheme(names["sliding_mode"]).scopes)
     # Fig. 3.2: two sums, gains −1 and [Kp Kd], the inverse dynamics, In/Out terminals.
@@ -326,6 +326,10 @@ def test_titles_travel_with_a_nested_scheme():
     outer = builder.Build()
     assert scheme_titles(outer)["inner/gain"] == "K"
     assert scheme_titles(outer)["inner/negate"] == "−1"
+    inner.retitle("gain", "2")
+    assert scheme_titles(outer)["inner/gain"] == "2" and inner.titles["gain"] == "2"
+    with pytest.raises(ValueError, match="no block 'nope'"):
+        inner.retitle("nope", "x")
 
 
 def test_render_diagram_writes_the_block_scheme_and_names_a_bad_suffix(tmp_path):

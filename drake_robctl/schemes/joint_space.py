@@ -385,12 +385,16 @@ def default_pd_gravity_circular() -> Scheme:
 def default_inverse_dynamics() -> Scheme:
     """Document 001 Fig. 3.1: inverse dynamics (Kp = 400 I, Kd = 20 I) of the uncertain Puma
     (link 2 +20 % mass, +30 % inertia) along the chapter 3 jtraj."""
-    return inverse_dynamics_loop(chapter3_trajectory(), 400.0, 20.0,
-                                 perturbation=link2_perturbation(1.2, 1.3))
+    scheme = inverse_dynamics_loop(chapter3_trajectory(), 400.0, 20.0,
+                                   perturbation=link2_perturbation(1.2, 1.3))
+    scheme.retitle("joint_trajectory", "jtraj")  # the figure's name of the chapter 3 move
+    return scheme
 
 
 def default_sliding_mode() -> Scheme:
     """Document 001 Fig. 4.1: sliding mode (Kp = 400 I, Kd = 20 I, ρ = 1, P = I, sampled at
     1 ms) of the uncertain Puma along the chapter 3 jtraj, with scopes of z and V."""
-    return sliding_mode_loop(chapter3_trajectory(), 400.0, 20.0, rho=1.0, P=1.0,
-                             perturbation=link2_perturbation(1.2, 1.3), period=1e-3)
+    scheme = sliding_mode_loop(chapter3_trajectory(), 400.0, 20.0, rho=1.0, P=1.0,
+                               perturbation=link2_perturbation(1.2, 1.3), period=1e-3)
+    scheme.retitle("joint_trajectory", "jtraj")
+    return scheme

@@ -86,6 +86,15 @@ class Scheme:
             self.initialize(context)
         return context
 
+    def retitle(self, name: str, title: str) -> None:
+        """Title block ``name`` ``title`` in the pictures (e.g. the trajectory a figure calls
+        ``jtraj``); the diagram and its simulation are unchanged."""
+        if name not in self.titles:
+            raise ValueError(f"scheme {self.diagram.get_name()!r} has no block {name!r}; "
+                             f"blocks: {', '.join(self.titles)}")
+        self.titles[name] = title
+        getattr(self.diagram, TITLES_ATTRIBUTE)[name] = title
+
     def svg(self, *, max_depth: int = 1, caption: str | None = None) -> str:
         """The scheme drawn as a block scheme (SVG text): blocks titled by role, lines by
         signal, nested diagrams expanded below ``max_depth``
