@@ -13,7 +13,7 @@ import numpy as np
 
 from ..validation import check_positive
 
-__all__ = ["JOINT_METRICS", "settling_time", "torque_total_variation", "tracking_metrics"]
+__all__ = ["JOINT_METRICS", "JOINT_METRIC_UNITS", "settling_time", "torque_total_variation", "tracking_metrics"]
 
 #: The metrics :func:`tracking_metrics` returns (contractual names of issue 3).
 JOINT_METRICS: tuple[str, ...] = (
@@ -21,6 +21,13 @@ JOINT_METRICS: tuple[str, ...] = (
     *(f"steady_state_error_j{j}" for j in range(1, 7)),
     "max_torque", "torque_total_variation",
 )
+
+#: The unit of each of :data:`JOINT_METRICS`.
+JOINT_METRIC_UNITS: dict[str, str] = {
+    "final_error_norm": "rad", "max_error": "rad", "settling_time": "s",
+    **{f"steady_state_error_j{j}": "rad" for j in range(1, 7)},
+    "max_torque": "N·m", "torque_total_variation": "N·m/s",
+}
 
 
 def settling_time(t, error, threshold: float = 1e-3) -> float:

@@ -178,7 +178,8 @@ def _path_experiment(kind: str, q5: float):
         study=lambda params: joint_path_study(kind, params), measure=joint_path_metrics,
         figures=figures, record=record,
         metrics=("min_manipulability", "mean_manipulability", "max_manipulability",
-                 "ik_failures", "max_joint_speed"))
+                 "ik_failures", "max_joint_speed"),
+        metric_units={"max_joint_speed": "rad/s", "fk_roundtrip_error": "m"})
 
 
 for _kind in ("line", "circle"):
@@ -316,7 +317,8 @@ define_experiment(
     study=ik_convergence_study, measure=ik_convergence_metrics, figures=_convergence_figures,
     record=_convergence_record,
     metrics=("radial_first_failure_distance", "radial_manipulability_before_failure",
-             "wrist_failures"))
+             "wrist_failures"),
+    metric_units={"radial_first_failure_distance": "m"})
 
 
 def _manip_claim(kind: str):

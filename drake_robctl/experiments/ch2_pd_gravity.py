@@ -39,7 +39,11 @@ from ..analysis.joint_stability import (
     lyapunov_max_increase,
     pd_gravity_lyapunov,
 )
-from ..analysis.joint_tracking import JOINT_METRICS, tracking_metrics
+from ..analysis.joint_tracking import (
+    JOINT_METRIC_UNITS,
+    JOINT_METRICS,
+    tracking_metrics,
+)
 from ..planners.puma_report_paths import CHAPTER1_DURATION, chapter1_trajectory
 from ..plants.puma560 import link2_perturbation
 from ..schemes import simulate_scheme
@@ -193,6 +197,9 @@ def _experiment(suffix: str):
                      "Lyapunov function during the hold and the partial-compensation fixed point."),
         parameters=parameters, study=pd_gravity_study, measure=pd_gravity_metrics,
         figures=lambda res, params, ctx: _plot(ctx, res, label), record=_record,
+        schemes=("pd_gravity_linear",),
+        metric_units=JOINT_METRIC_UNITS | {"settling_time_after_motion": "s",
+                                           "fixed_point_error_norm": "rad"},
         metrics=JOINT_METRICS + ("settling_time_after_motion", "lyapunov_max_increase",
                                  "fixed_point_error_norm", "fixed_point_relative_deviation"))
 

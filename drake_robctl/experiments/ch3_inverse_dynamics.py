@@ -33,7 +33,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.joint_stability import inverse_dynamics_steady_state_error
-from ..analysis.joint_tracking import JOINT_METRICS, tracking_metrics
+from ..analysis.joint_tracking import (
+    JOINT_METRIC_UNITS,
+    JOINT_METRICS,
+    tracking_metrics,
+)
 from ..planners.puma_report_paths import Q_FINAL, Q_INIT, chapter3_trajectory
 from ..plants.puma560 import link2_perturbation
 from ..schemes import simulate_scheme
@@ -144,6 +148,9 @@ def _experiment(exp_id: str, label: str, mass: float, inertia: float, section: s
         study=inverse_dynamics_study, measure=inverse_dynamics_metrics,
         figures=lambda res, params, ctx: plot_tracking(ctx, res["run"], label, figures),
         record=lambda res, params, ctx: record_tracking(ctx, res["run"], params),
+        schemes=("inverse_dynamics", "inverse_dynamics_controller"),
+        metric_units=JOINT_METRIC_UNITS | {"max_error_during_motion": "rad",
+                                           "predicted_steady_state_error_norm": "rad"},
         metrics=JOINT_METRICS + ("max_error_during_motion", "predicted_steady_state_error_norm"))
 
 

@@ -64,7 +64,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.joint_stability import lyapunov_increase_outside_layer
-from ..analysis.joint_tracking import JOINT_METRICS, torque_total_variation, tracking_metrics
+from ..analysis.joint_tracking import (
+    JOINT_METRIC_UNITS,
+    JOINT_METRICS,
+    torque_total_variation,
+    tracking_metrics,
+)
 from ..analysis.sliding_mode_sampling import predicted_error_reduction, switching_band
 from ..controllers import sliding_mode_lyapunov_matrix, suggest_rho
 from ..planners.puma_report_paths import chapter3_trajectory
@@ -272,6 +277,8 @@ def _experiment(suffix: str):
                      "velocity error checks that V = ξᵀQξ decreases outside the layer."),
         parameters=parameters, study=sliding_mode_study, measure=sliding_mode_metrics,
         figures=lambda res, params, ctx: _plot(ctx, res, label, figures), record=_record,
+        schemes=("sliding_mode", "sliding_mode_compensation"),
+        metric_units=JOINT_METRIC_UNITS | {"rho": "rad/s²", "torque_total_variation_hold": "N·m/s"},
         metrics=JOINT_METRICS + ("rho", "boundary_layer", "switching_band",
                                  "predicted_error_reduction", "torque_total_variation_hold",
                                  "lyapunov_increase_outside_layer"))

@@ -371,6 +371,12 @@ _IK_PARAMS = (
 )
 _METRICS = ("final_position_error", "final_orientation_error", "max_position_error",
             "max_orientation_error", "controller_time_per_step_us")
+_METRIC_UNITS = {"final_position_error": "m", "final_orientation_error": "rad",
+                 "max_position_error": "m", "max_orientation_error": "rad",
+                 "controller_time_per_step_us": "µs", "joint_controller_time_us": "µs",
+                 "interpolation_time_us": "µs", "ik_time_per_update_us": "µs",
+                 "reference_joint_pd_time_us": "µs", "simulation_wall_time_s": "s",
+                 "rms_position_error": "m", "rms_orientation_error": "rad", "max_torque": "N·m"}
 
 #: (scheme, id, title, description, parameters, figure title) of the three experiments.
 _EXPERIMENTS = (
@@ -396,7 +402,7 @@ for _kind, _id, _title, _description, _parameters, _figure_title in _EXPERIMENTS
     define_experiment(id=_id, title=_title, source="001 ch. 5.1" if _kind == "joint_via_ik" else "001 ch. 5",
                       description=_description, parameters=_parameters, study=partial(study, _kind),
                       measure=measure, figures=partial(figures, _figure_title), record=record,
-                      metrics=_METRICS)
+                      metrics=_METRICS, schemes=(f"ch5_{_kind}",), metric_units=_METRIC_UNITS)
 
 
 def _claim(m):

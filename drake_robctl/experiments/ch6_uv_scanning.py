@@ -430,6 +430,10 @@ _CYLINDER = (
 
 _METRICS = ("coverage_planned", "coverage_executed", "distance_error_max", "normal_error_max",
             "scan_duration")
+_METRIC_UNITS = {"distance_error_max": "m", "normal_error_max": "rad", "scan_duration": "s",
+                 "pass_spacing": "m", "max_pass_spacing": "m", "footprint_width": "m",
+                 "max_joint_tracking_error": "rad", "max_joint_speed": "rad/s",
+                 "coverage_sample_spacing_max": "m", "simulation_wall_time_s": "s"}
 
 define_experiment(
     id="ch6-uv-scan-plane",
@@ -439,7 +443,8 @@ define_experiment(
                  "distance, footprint inside the rectangle, boustrophedon passes spaced to leave no "
                  "gap; one IK branch; executed with joint-space control; coverage planned and executed."),
     parameters=_PLANE + _COMMON, study=partial(study, "plane"), measure=measure, figures=figures,
-    record=record, metrics=_METRICS)
+    record=record, metrics=_METRICS, schemes=("ch6_uv_scan_closed_loop",),
+    metric_units=_METRIC_UNITS)
 
 define_experiment(
     id="ch6-uv-scan-cylinder",
@@ -449,7 +454,8 @@ define_experiment(
                  "passes with the footprint (pyramid ∩ cylinder) inside the patch; one IK branch; executed "
                  "with joint-space control; coverage planned and executed."),
     parameters=_CYLINDER + _COMMON, study=partial(study, "cylinder"), measure=measure, figures=figures,
-    record=record, metrics=_METRICS)
+    record=record, metrics=_METRICS, schemes=("ch6_uv_scan_closed_loop",),
+    metric_units=_METRIC_UNITS)
 
 
 def _scan_claim(kind: str):

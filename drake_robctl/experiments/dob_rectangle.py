@@ -385,6 +385,14 @@ class _Spec:
     inertia_estimate_scale: float = 1.0
     payload_mass: float = 0.0
 
+    @property
+    def schemes(self) -> tuple[str, ...]:
+        """The catalog schemes of this case: Fig. 7 with observers, Fig. 8's gravity feed-forward
+        loop without (P-D alone has no catalog picture of its own)."""
+        if self.omega_r > 0.0 and not self.gravity_feedforward:
+            return ("dob_fig7_puma_pd_observer",)
+        return ("dob_fig8_puma_pd_gravity",) if self.gravity_feedforward else ()
+
 
 _SPECS = (
     _Spec("dob-rect-pd", "Puma rectangle: P-D control alone (Fig. 8, dotted)"),
@@ -431,6 +439,7 @@ for _spec in _SPECS:
         figures=_figures,
         record=_record,
         metrics=RECTANGLE_METRICS,
+        schemes=_spec.schemes,
         tags=("003", "puma", "rectangle"),
     )
 

@@ -185,6 +185,7 @@ define_experiment(
     figures=figures.sensitivity_figures,
     record=_record_sensitivity,
     metrics=SENSITIVITY_METRICS,
+    schemes=("dob_fig3_siso_pd_observer",),
     tags=("003", "analysis"),
 )
 
@@ -352,6 +353,7 @@ define_experiment(
     figures=figures.step_load_figures,
     record=_record_step_load,
     metrics=STEP_LOAD_METRICS,
+    schemes=("dob_fig3_siso_pd_observer", "dob_fig3_siso_pd_alone"),
     tags=("003", "siso"),
 )
 

@@ -118,6 +118,10 @@ class Experiment:
     ``run(params, ctx)`` receives the resolved parameters (a dict) and a
     :class:`~drake_robctl.experiments.runner.RunContext` to write figures, signals and
     animations into, and returns the metrics as a flat mapping of names to numbers.
+
+    ``schemes`` names the entries of :data:`drake_robctl.schemes.catalog.CATALOG` whose
+    diagram the experiment simulates (their pictures stand beside its figures in the report);
+    ``metric_units`` gives the unit of a metric where it has one.
     """
 
     id: str
@@ -128,6 +132,8 @@ class Experiment:
     run: Callable[[dict, Any], Mapping[str, float]]
     metrics: tuple[str, ...] = ()
     tags: tuple[str, ...] = field(default_factory=tuple)
+    schemes: tuple[str, ...] = ()
+    metric_units: Mapping[str, str] = field(default_factory=dict)
 
     def parameter(self, name: str) -> Parameter:
         for p in self.parameters:

@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from ..schemes.catalog import SCHEMES
 from .registry import Experiment, Parameter, register
 
 __all__ = ["define_experiment"]
@@ -37,7 +38,8 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
                       figures: Callable[[Any, dict, Any], None] | None = None,
                       record: Callable[[Any, dict, Any], None] | None = None,
                       metrics: tuple[str, ...] = (), tags: tuple[str, ...] = (),
-                      reads_runs: bool = False) -> Experiment:
+                      reads_runs: bool = False, schemes: tuple[str, ...] = (),
+                      metric_units: Mapping[str, str] | None = None) -> Experiment:
     """Register an experiment made of a study, its metrics, figures and recorded signals.
 
     Parameters
@@ -59,12 +61,24 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
     reads_runs : bool
         The study reads finished runs of other experiments beside this run's folder
         (``ctx.out_dir.parent``) and is called as ``study(params, ctx)``.
+    schemes : tuple of str
+        Names of the catalog block schemes (:data:`drake_robctl.schemes.catalog.CATALOG`)
+        the study simulates; the report shows their pictures beside the figures.
+    metric_units : mapping, optional
+        ``{metric: unit}`` for the metrics that have a unit.
 
     Returns
     -------
     Experiment
         The registered experiment.
+
+    Raises
+    ------
+    UnknownSchemeError
+        For a name in ``schemes`` that is not in the catalog.
     """
+    for name in schemes:
+        SCHEMES.get(name)
 
     def run(params: dict, ctx) -> Mapping[str, float]:
         result = study(params, ctx) if reads_runs else study(params)
@@ -77,4 +91,5 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
 
     run.__doc__ = f"Run experiment {id!r}: study, measure, record, figures."
     return register(Experiment(id=id, title=title, source=source, description=description,
-                               parameters=parameters, run=run, metrics=metrics, tags=tags))
+                               parameters=parameters, run=run, metrics=metrics, tags=tags,
+                               schemes=tuple(schemes), metric_units=dict(metric_units or {})))

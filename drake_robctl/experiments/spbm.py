@@ -366,6 +366,14 @@ def _case(kind: str, controller: str):
     return lambda params: study_case(kind, controller, params)
 
 
+#: Units of the case and table metrics (errors in inches, as the paper's tables).
+_INCH_METRICS = {f"{stat}_error_{k}{load}_in": "in" for stat in ("max", "avg")
+                 for k in ("x", "y", "z", "leg1", "leg6") for load in ("", "_loaded")}
+_INCH_METRICS |= {f"{kind}_{c}_{m}": "in" for kind in ("vertical", "circle")
+                  for c in ("fixed", "adaptive") for m in list(_INCH_METRICS)}
+_INCH_METRICS |= {"max_constraint_gap_m": "m", "final_kp_diag_mean": "N/m",
+                  "final_kd_diag_mean": "N·s/m"}
+
 for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
     _figs = "Figs. 6-13" if _kind == "vertical" else "Figs. 14-19"
     define_experiment(
@@ -384,7 +392,8 @@ for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
               "the FK estimate from the LDTs (max/avg of |e|, all samples and payload-on only)."),
         parameters=_case_parameters(_kind, _ctrl), study=_case(_kind, _ctrl),
         measure=measure_case, record=_record, figures=_figures,
-        metrics=VERTICAL_METRICS if _kind == "vertical" else CIRCLE_METRICS)
+        metrics=VERTICAL_METRICS if _kind == "vertical" else CIRCLE_METRICS,
+        schemes=(f"spbm_fig5_{_ctrl}",), metric_units=_INCH_METRICS)
 
 
 # ---------------------------------------------------------------------------- spbm-tables
@@ -494,7 +503,8 @@ define_experiment(
                   "found in the output folder"),
     ),
     study=_tables_study, measure=_tables_measure, record=_tables_record,
-    figures=_tables_figures, reads_runs=True, metrics=_TABLE_METRICS)
+    figures=_tables_figures, reads_runs=True, metrics=_TABLE_METRICS,
+    schemes=("spbm_fig5_fixed", "spbm_fig5_adaptive"), metric_units=_INCH_METRICS)
 
 
 # ---------------------------------------------------------------------------- claims
