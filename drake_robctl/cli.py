@@ -81,8 +81,10 @@ def _cmd_report(args) -> int:
                        resume=not args.force, animate=not args.no_animation,
                        studies=False if args.no_studies else None)
     held = sum(1 for c in rep.claims if c["holds"])
+    judged = sum(1 for c in rep.claims if not c["measured"].startswith("not run:"))
     print(f"wrote {rep.index}: {len(rep.results)} experiments, {len(rep.failures)} failed; "
-          f"claims: {held} hold of {len(rep.claims)}")
+          f"claims: {held} hold of {judged} judged ({len(rep.claims) - judged} need experiments "
+          f"not run)")
     return 1 if rep.failures else 0
 
 

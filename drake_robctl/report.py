@@ -14,9 +14,11 @@ from . import __version__
 from .atomic_io import atomic_write_json, atomic_write_text
 from .experiments.registry import ClaimResult, claims, experiments, get_experiment
 from .experiments.runner import RunResult, run_experiment
+from .schemes.catalog import SCHEMES
+from .schemes.picture import write_scheme_pictures
 from .sweeps.studies import get_study, studies
 
-__all__ = ["ReportResult", "build_report", "judge_claims"]
+__all__ = ["CHAPTERS", "DOCUMENTS", "ReportResult", "build_report", "judge_claims"]
 
 
 @dataclass(frozen=True)
@@ -49,25 +51,33 @@ def _study_section(study_id: str, df, out: Path) -> str:
     parts = [f"<h3 id='{e(study_id)}'>{e(study_id)}</h3><p>{e(get_study(study_id).description)}. "
              f"{a.get('total', len(df))} rows ({a.get('failed', 0)} failed); table: "
              f"<a href='studies/{e(study_id)}/results.csv'>results.csv</a>, "
-             f"<a href='studies/{e(study_id)}/summary.csv'>summary.csv</a>.</p>"]
+             f"<a href='studies/{e(study_id)}/summary.csv'>summary.csv</a>.</p><div class='grid'>"]
     for png in sorted((folder / "plots").glob("*.png")):
         rel = os.path.relpath(png, out)
-        parts.append(f"<img src='{e(rel)}' title='{e(png.stem)}'>")
+        parts.append(f"<figure><a href='{e(rel)}'><img src='{e(rel)}' alt='{e(png.stem)}' "
+                     f"loading='lazy'></a><figcaption>{e(png.stem)}</figcaption></figure>")
+    parts.append("</div>")
     return "\n".join(parts)
 
 
-def judge_claims(metrics_by_id: dict) -> list[dict]:
+def judge_claims(metrics_by_id: dict, failed=()) -> list[dict]:
     """Evaluate every registered claim whose experiments (or studies) all have results.
 
-    ``metrics_by_id`` maps an experiment id to its metrics and a study id to its table.
+    ``metrics_by_id`` maps an experiment id to its metrics and a study id to its table;
+    ``failed`` names the experiments (or studies) that were run and failed.  A claim missing
+    a result says ``not run: ...`` or, if one of them failed, ``failed: ...`` (``holds`` None).
     """
     studies()  # the studies' claims are registered with the studies
+    failed = set(failed)
     rows = []
     for claim in claims():
         row = {"id": claim.id, "source": claim.source, "claim": claim.text,
                "paper": claim.paper_value, "experiments": list(claim.experiments)}
         missing = [e for e in claim.experiments if e not in metrics_by_id]
-        if missing:
+        broken = [e for e in missing if e in failed]
+        if broken:
+            row |= {"measured": f"failed: {', '.join(broken)}", "holds": None}
+        elif missing:
             row |= {"measured": f"not run: {', '.join(missing)}", "holds": None}
         else:
             try:
@@ -87,50 +97,226 @@ def _fmt(v) -> str:
     return html.escape(str(v))
 
 
-def _page(results: dict, failures: dict, claim_rows: list, out: Path, tables: dict) -> str:
+#: The source documents, by the number that starts an experiment's ``source``.
+DOCUMENTS = {
+    "001": "Puma 560 course report (trajectories, joint-space and workspace control, UV scanning)",
+    "002": "NASA report: model-reference adaptive control of a Stewart platform (SPBM)",
+    "003": "Gorez & Galardini: decentralized discrete-time disturbance observers",
+}
+
+#: Chapters of the report, by experiment-id prefix (the first prefix that matches wins).
+CHAPTERS = (
+    ("ch1-", "Ch. 1: trajectories in the joint space and the workspace"),
+    ("ch2-", "Ch. 2: PD + gravity compensation"),
+    ("ch3-", "Ch. 3: inverse dynamics"),
+    ("ch4-", "Ch. 4: robust sliding-mode control"),
+    ("ch5-", "Ch. 5: workspace control"),
+    ("ch6-", "Ch. 6: UV-lamp scanning"),
+    ("dob-rect-", "Figs. 7-9: the Puma rectangle"),
+    ("dob-", "Figs. 1-6: the one-joint servomechanism"),
+    ("spbm-", "§5: the Stewart platform study cases"),
+)
+
+_CSS = """body{font-family:sans-serif;max-width:1400px;margin:auto;padding:1em;line-height:1.35}
+table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #bbb;padding:3px 8px;
+vertical-align:top}th{background:#f4f4f4;text-align:left}
+.yes{background:#d8f5d0}.no{background:#f9d0d0}.na{background:#eee}
+code{background:#f3f3f3}.summary{font-size:1.05em}
+nav.toc{display:flex;flex-wrap:wrap;gap:0.5em 2em;border:1px solid #ddd;padding:0.5em 1em;
+background:#fafafa}nav.toc .doc{flex:1 1 300px}nav.toc h3{margin:0.4em 0 0.2em;font-size:1em}
+nav.toc ul{margin:0 0 0.3em;padding-left:1.2em}
+.badge{font-size:0.8em;padding:0 4px;border-radius:3px;margin-left:4px}
+.tables{display:flex;flex-wrap:wrap;gap:1.5em;align-items:flex-start}
+.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(420px,1fr));gap:12px;margin:0.5em 0}
+.grid figure{margin:0;border:1px solid #ddd;padding:6px;background:#fff}
+.grid img{width:100%;height:300px;object-fit:contain;display:block}
+.grid figcaption{font-size:0.85em;color:#333}
+.scheme{background:#f7fbff!important}
+.animation iframe{width:100%;height:480px;border:1px solid #ccc}
+details.notrun{margin:0.5em 0}section.experiment{border-top:2px solid #ccc;margin-top:1.5em}
+.claims-of{margin:0.3em 0;padding-left:1.2em}"""
+
+_VERDICT = {True: ("yes", "holds"), False: ("no", "does not hold"), None: ("na", "n/a")}
+
+
+def _chapter_of(exp_id: str) -> str:
+    return next((title for prefix, title in CHAPTERS if exp_id.startswith(prefix)), "other")
+
+
+def _document_of(source: str) -> str:
+    return source.split()[0] if source else "?"
+
+
+def _anchor(target: str) -> str:
+    return f"<a href='#{html.escape(target)}'>{html.escape(target)}</a>"
+
+
+def _claim_anchor(claim_id: str) -> str:
+    return f"claim-{claim_id}"
+
+
+def _toc(results: dict, failures: dict, claim_rows: list, tables: dict) -> str:
+    """Links to every experiment of this report, by document and chapter."""
     e = html.escape
-    parts = [f"""<!doctype html><html><head><meta charset="utf-8">
-<title>drake_robctl reproduction report</title>
-<style>body{{font-family:sans-serif;max-width:1200px;margin:auto;padding:1em}}
-table{{border-collapse:collapse;margin:0.5em 0}}td,th{{border:1px solid #bbb;padding:3px 8px;vertical-align:top}}
-.yes{{background:#d8f5d0}}.no{{background:#f9d0d0}}.na{{background:#eee}}img{{max-width:560px;margin:4px}}
-code{{background:#f3f3f3}}</style></head><body>
+    ids = list(results) + [i for i in failures if i in {x.id for x in experiments()}]
+    by_doc: dict[str, dict[str, list[str]]] = {}
+    for exp in experiments():  # registration order = report order
+        if exp.id in ids:
+            by_doc.setdefault(_document_of(exp.source), {}).setdefault(
+                _chapter_of(exp.id), []).append(exp.id)
+    judged = {}
+    for row in claim_rows:
+        for x in row["experiments"]:
+            if row["holds"] is not None:
+                judged.setdefault(x, []).append(row["holds"])
+    parts = ["<nav class='toc' aria-label='contents'><div class='doc'><h3>Contents</h3><ul>"
+             "<li><a href='#claims'>Claims</a></li>"
+             + ("<li><a href='#failures'>Failed runs</a></li>" if failures else "")
+             + "<li><a href='#experiments'>Experiments</a></li>"
+             + ("<li><a href='#studies'>Robustness studies</a>: "
+                + ", ".join(_anchor(sid) for sid in tables) + "</li>" if tables else "")
+             + "</ul></div>"]
+    for doc in sorted(by_doc):
+        parts.append(f"<div class='doc'><h3>{e(doc)}: {e(DOCUMENTS.get(doc, ''))}</h3>")
+        for chapter, exp_ids in by_doc[doc].items():
+            parts.append(f"<b>{e(chapter)}</b><ul>")
+            for x in exp_ids:
+                verdicts = judged.get(x, [])
+                note = ("<span class='badge no'>failed</span>" if x in failures else
+                        f"<span class='badge {'yes' if all(verdicts) else 'no'}'>"
+                        f"{sum(verdicts)}/{len(verdicts)} claims hold</span>" if verdicts else "")
+                parts.append(f"<li>{_anchor(x)}{note}</li>")
+            parts.append("</ul>")
+        parts.append("</div>")
+    parts.append("</nav>")
+    return "\n".join(parts)
+
+
+def _claims_section(claim_rows: list) -> str:
+    e = html.escape
+    shown = [r for r in claim_rows if not r["measured"].startswith("not run:")]
+    hidden = [r for r in claim_rows if r["measured"].startswith("not run:")]
+    held = sum(r["holds"] is True for r in shown)
+    failed = sum(r["holds"] is False for r in shown)
+    parts = [f"<h2 id='claims'>Claims</h2><p class='summary'>{len(shown)} of the "
+             f"{len(claim_rows)} registered claims judged here: <b>{held} hold</b>, "
+             f"<b>{failed} do not</b>, {len(shown) - held - failed} could not be judged."
+             + (f" {len(hidden)} claims need experiments this report did not run (list below)."
+                if hidden else "") + "</p>"]
+    if shown:
+        parts.append("<table><tr><th>source</th><th>claim</th><th>paper</th><th>measured</th>"
+                     "<th>holds</th><th>experiments</th></tr>")
+        for row in shown:
+            cls, word = _VERDICT[row["holds"]]
+            links = ", ".join(_anchor(x) for x in row["experiments"])
+            parts.append(f"<tr id='{e(_claim_anchor(row['id']))}'><td>{e(row['source'])}</td>"
+                         f"<td>{e(row['claim'])}</td><td>{e(row['paper'])}</td>"
+                         f"<td>{e(row['measured'])}</td><td class='{cls}'>{word}</td>"
+                         f"<td>{links}</td></tr>")
+        parts.append("</table>")
+    if hidden:
+        parts.append(f"<details class='notrun'><summary>{len(hidden)} claims not judged "
+                     f"(experiments not run)</summary><ul>"
+                     + "".join(f"<li>{e(r['source'])}: {e(r['claim'])} — needs "
+                               f"{', '.join(f'<code>{e(x)}</code>' for x in r['experiments'])}</li>"
+                               for r in hidden) + "</ul></details>")
+    return "\n".join(parts)
+
+
+def _value_table(head: str, rows, units) -> str:
+    e = html.escape
+    body = "".join(f"<tr><td title='{e(desc)}'>{e(k)}</td><td>{_fmt(v)}</td><td>{e(units.get(k, ''))}"
+                   f"</td></tr>" for k, v, desc in rows)
+    return f"<table><tr><th>{e(head)}</th><th>value</th><th>unit</th></tr>{body}</table>"
+
+
+def _experiment_section(exp_id: str, res: RunResult, out: Path, claim_rows: list,
+                        scheme_files: dict) -> str:
+    e = html.escape
+    exp = get_experiment(exp_id)
+    rel = Path(os.path.relpath(res.out_dir, out)).as_posix()
+    parts = [f"<section class='experiment' id='{e(exp_id)}'><h3>{e(exp_id)}: {e(exp.title)}</h3>"
+             f"<p>{e(exp.source)}. {e(exp.description)}</p>"]
+    mine = [r for r in claim_rows if exp_id in r["experiments"]]
+    if mine:
+        parts.append("<p><b>Claims judged from this experiment</b></p><ul class='claims-of'>")
+        for r in mine:
+            cls, word = _VERDICT[r["holds"]]
+            target = (f"<a href='#{e(_claim_anchor(r['id']))}'>{e(r['claim'])}</a>"
+                      if not r["measured"].startswith("not run:") else e(r["claim"]))
+            parts.append(f"<li>{target}: <span class='badge {cls}'>{word}</span> "
+                         f"{e(r['measured'])}</li>")
+        parts.append("</ul>")
+    params = {p.name: p for p in exp.parameters}
+    units = {p.name: p.unit for p in exp.parameters}
+    parts.append("<div class='tables'>" + _value_table(
+        "parameter", [(k, v, params[k].description if k in params else "")
+                      for k, v in res.params.items()], units)
+        + _value_table("metric", [(k, v, "") for k, v in res.metrics.items()], exp.metric_units)
+        + "</div>")
+    parts.append("<div class='grid'>")
+    for name in exp.schemes:
+        if name in scheme_files:
+            entry = SCHEMES.get(name)
+            src = Path(os.path.relpath(scheme_files[name], out)).as_posix()
+            parts.append(f"<figure class='scheme'><a href='{e(src)}'><img src='{e(src)}' "
+                         f"alt='block scheme {e(name)}: {e(entry.title)}' loading='lazy'></a>"
+                         f"<figcaption>Block scheme <code>{e(name)}</code> ({e(entry.document)} "
+                         f"{e(entry.figure)}): {e(entry.title)}</figcaption></figure>")
+    for fig in res.figures:
+        src = f"{rel}/{fig['file']}"
+        caption = fig.get("caption") or Path(fig["file"]).stem
+        parts.append(f"<figure><a href='{e(src)}'><img src='{e(src)}' alt='{e(caption)}' "
+                     f"loading='lazy'></a><figcaption>{e(caption)}</figcaption></figure>")
+    parts.append("</div>")
+    if (Path(res.out_dir) / "animation.html").exists():
+        src = f"{rel}/animation.html"
+        parts.append(f"<div class='animation'><iframe src='{e(src)}' loading='lazy' "
+                     f"title='Meshcat animation of {e(exp_id)}'></iframe><p>Meshcat animation "
+                     f"(drag to orbit; <a href='{e(src)}'>open on its own page</a>).</p></div>")
+    parts.append("</section>")
+    return "\n".join(parts)
+
+
+def _page(results: dict, failures: dict, claim_rows: list, out: Path, tables: dict,
+          scheme_files: dict | None = None) -> str:
+    e = html.escape
+    parts = [f"""<!doctype html><html lang="en"><head><meta charset="utf-8">
+<title>drake_robctl reproduction report</title><style>{_CSS}</style></head><body>
 <h1>drake_robctl reproduction report</h1><p>drake_robctl {e(__version__)}. Every experiment below was
 run by <code>robctl report</code>; the claims table judges the source documents' claims from the
-measured metrics.</p><h2>Claims</h2><table><tr><th>source</th><th>claim</th><th>paper</th>
-<th>measured</th><th>holds</th></tr>"""]
-    for row in claim_rows:
-        cls = {True: "yes", False: "no", None: "na"}[row["holds"]]
-        word = {True: "yes", False: "no", None: "n/a"}[row["holds"]]
-        parts.append(f"<tr><td>{e(row['source'])}</td><td>{e(row['claim'])}</td>"
-                     f"<td>{e(row['paper'])}</td><td>{e(row['measured'])}</td>"
-                     f"<td class='{cls}'>{word}</td></tr>")
-    parts.append("</table>")
+measured metrics. {len(results)} experiments ran{f", {len(failures)} runs failed" if failures else ""}.</p>"""]
+    parts.append(_toc(results, failures, claim_rows, tables))
+    parts.append(_claims_section(claim_rows))
     if failures:
-        parts.append("<h2>Failed experiments</h2><ul>")
+        parts.append("<h2 id='failures'>Failed runs</h2><ul>")
+        known = {x.id for x in experiments()}
         for exp_id, err in failures.items():
-            parts.append(f"<li><b>{e(exp_id)}</b>: <pre>{e(err)}</pre></li>")
+            anchor = f" id='{e(exp_id)}'" if exp_id in known else ""
+            parts.append(f"<li{anchor}><b>{e(exp_id)}</b>: <pre>{e(err)}</pre></li>")
         parts.append("</ul>")
-    parts.append("<h2>Experiments</h2>")
+    parts.append("<h2 id='experiments'>Experiments</h2>")
     for exp_id, res in results.items():
-        exp = get_experiment(exp_id)
-        rel = os.path.relpath(res.out_dir, out)
-        parts.append(f"<h3 id='{e(exp_id)}'>{e(exp_id)}: {e(exp.title)}</h3>"
-                     f"<p>{e(exp.source)}. {e(exp.description)}</p>")
-        parts.append("<table><tr><th>parameter</th><th>value</th></tr>" + "".join(
-            f"<tr><td>{e(k)}</td><td>{_fmt(v)}</td></tr>" for k, v in res.params.items()) + "</table>")
-        parts.append("<table><tr><th>metric</th><th>value</th></tr>" + "".join(
-            f"<tr><td>{e(k)}</td><td>{_fmt(v)}</td></tr>" for k, v in res.metrics.items()) + "</table>")
-        for fig in res.figures:
-            parts.append(f"<figure style='display:inline-block'><img src='{e(rel)}/{e(fig['file'])}'>"
-                         f"<figcaption>{e(fig.get('caption', ''))}</figcaption></figure>")
-        if (Path(res.out_dir) / "animation.html").exists():
-            parts.append(f"<p><a href='{e(rel)}/animation.html'>Meshcat animation</a></p>")
+        parts.append(_experiment_section(exp_id, res, out, claim_rows, scheme_files or {}))
     if tables:
-        parts.append("<h2>Robustness studies</h2>")
+        parts.append("<h2 id='studies'>Robustness studies</h2>")
         parts.extend(_study_section(sid, df, out) for sid, df in tables.items())
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _scheme_pictures(results: dict, out: Path, resume: bool, failures: dict) -> dict:
+    """Render the block schemes of the experiments that ran to ``out/schemes/<name>.svg``."""
+    names = [n for exp_id in results for n in get_experiment(exp_id).schemes]
+    if not names:
+        return {}
+    try:
+        return write_scheme_pictures(out / "schemes", names, overwrite=not resume)
+    except KeyboardInterrupt:
+        raise
+    except Exception:
+        failures["block-scheme pictures"] = traceback.format_exc(limit=6)
+        return {}
 
 
 def build_report(out: str | Path = "report", *, only: list[str] | None = None,
@@ -154,6 +340,11 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
     studies : bool, optional
         Run the registered robustness studies (:mod:`drake_robctl.sweeps`, resumable) and show
         their plots; default: only for a full report (no ``only``, no ``overrides``).
+
+    The page has a table of contents by document and chapter, the judged claims (each linked
+    to its experiments; claims whose experiments did not run are counted and listed apart),
+    and for each experiment its claims, parameters and metrics with units, the pictures of its
+    block schemes (``out/schemes/<name>.svg``) beside its figures, and its Meshcat animation.
     """
     out = Path(out)
     chosen = [get_experiment(i) for i in only] if only else experiments()
@@ -173,8 +364,11 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
     if studies is None:
         studies = not only and not overrides
     tables = _run_studies(out, progress, failures) if studies else {}
-    claim_rows = judge_claims({k: r.metrics for k, r in results.items()} | tables)
+    claim_rows = judge_claims({k: r.metrics for k, r in results.items()} | tables,
+                              failed={k.removeprefix("study ") for k in failures})
+    scheme_files = _scheme_pictures(results, out, resume, failures)
     atomic_write_json(out / "claims.json", claim_rows)
     atomic_write_json(out / "failures.json", failures)
-    index = atomic_write_text(out / "index.html", _page(results, failures, claim_rows, out, tables))
+    index = atomic_write_text(out / "index.html", _page(results, failures, claim_rows, out, tables,
+                                                        scheme_files))
     return ReportResult(index, results, failures, claim_rows, tables)
