@@ -131,7 +131,7 @@ nav.toc ul{margin:0 0 0.3em;padding-left:1.2em}
 .grid figure{margin:0;border:1px solid #ddd;padding:6px;background:#fff}
 .grid img{width:100%;height:300px;object-fit:contain;display:block}
 .grid figcaption{font-size:0.85em;color:#333}
-.scheme{background:#f7fbff!important}
+.grid figure.scheme{background:#f7fbff;grid-column:span 2}.grid figure.scheme img{height:360px}
 .animation iframe{width:100%;height:480px;border:1px solid #ccc}
 details.notrun{margin:0.5em 0}section.experiment{border-top:2px solid #ccc;margin-top:1.5em}
 .claims-of{margin:0.3em 0;padding-left:1.2em}"""
@@ -239,7 +239,7 @@ def _experiment_section(exp_id: str, res: RunResult, out: Path, claim_rows: list
              f"<p>{e(exp.source)}. {e(exp.description)}</p>"]
     mine = [r for r in claim_rows if exp_id in r["experiments"]]
     if mine:
-        parts.append("<p><b>Claims judged from this experiment</b></p><ul class='claims-of'>")
+        parts.append("<p><b>Claims that rest on this experiment</b></p><ul class='claims-of'>")
         for r in mine:
             cls, word = _VERDICT[r["holds"]]
             target = (f"<a href='#{e(_claim_anchor(r['id']))}'>{e(r['claim'])}</a>"

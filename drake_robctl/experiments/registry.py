@@ -133,7 +133,7 @@ class Experiment:
     metrics: tuple[str, ...] = ()
     tags: tuple[str, ...] = field(default_factory=tuple)
     schemes: tuple[str, ...] = ()
-    metric_units: Mapping[str, str] = field(default_factory=dict)
+    metric_units: Mapping[str, str] = field(default_factory=dict, hash=False)
 
     def parameter(self, name: str) -> Parameter:
         for p in self.parameters:
