@@ -290,9 +290,10 @@ measured metrics. {len(results)} experiments ran{f", {len(failures)} runs failed
     parts.append(_claims_section(claim_rows))
     if failures:
         parts.append("<h2 id='failures'>Failed runs</h2><ul>")
-        known = {x.id for x in experiments()}
+        known = {x.id for x in experiments()} | {s.id for s in studies()}
         for exp_id, err in failures.items():
-            anchor = f" id='{e(exp_id)}'" if exp_id in known else ""
+            target = exp_id.removeprefix("study ")  # the anchor a claim row links to
+            anchor = f" id='{e(target)}'" if target in known else ""
             parts.append(f"<li{anchor}><b>{e(exp_id)}</b>: <pre>{e(err)}</pre></li>")
         parts.append("</ul>")
     parts.append("<h2 id='experiments'>Experiments</h2>")

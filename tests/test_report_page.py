@@ -143,3 +143,32 @@ def test_units_schemes_and_animation_beside_the_figures(report):
     animated = [f["src"] for f in page.frames]
     assert "ch1-line-q5-pi4/animation.html" in animated
     assert all(f.get("loading") == "lazy" for f in page.frames)
+
+
+def test_a_claim_on_a_failed_run_is_shown_and_links_to_the_failure(tmp_path):
+    from drake_robctl.experiments import registry
+    from drake_robctl.experiments.registry import (
+        Claim,
+        ClaimResult,
+        Experiment,
+        Parameter,
+    )
+
+    def broken(params, ctx):
+        raise RuntimeError("broken on purpose")
+
+    exp = registry.register(Experiment("test-page-broken", "broken", "test", "raises",
+                                       (Parameter("duration", 1.0, "s"),), broken))
+    claim = registry.register_claim(Claim("test-page-claim", "test", "the broken run holds", "-",
+                                          (exp.id,), lambda m: ClaimResult("", True)))
+    try:
+        rep = build_report(tmp_path, only=[exp.id], progress=False)
+    finally:
+        registry.EXPERIMENTS.remove(exp.id)
+        registry.CLAIMS.remove(claim.id)
+    row = next(r for r in rep.claims if r["id"] == claim.id)
+    assert row["holds"] is None and row["measured"] == f"failed: {exp.id}"
+    page = _Page()
+    page.feed(rep.index.read_text())
+    assert f"#{exp.id}" in page.claim_rows[f"claim-{claim.id}"]
+    assert all(_resolve(tmp_path, r, page.ids) for r in page.links)
