@@ -1,7 +1,7 @@
 """The picture of a catalog block scheme, for a notebook cell or a report page.
 
 :func:`scheme_picture` renders one entry of :data:`~drake_robctl.schemes.catalog.CATALOG`
-through :func:`~drake_robctl.schemes.render.render_schemes` (the same picture as
+through :func:`~drake_robctl.schemes.render.scheme_svg` (the same picture as
 ``diagrams/<name>.svg``) and returns an object that Jupyter displays as that SVG when it is the
 last expression of a cell; :func:`write_scheme_pictures` puts the pictures of several schemes
 into a folder, skipping those already there.
@@ -9,14 +9,13 @@ into a folder, skipping those already there.
 
 from __future__ import annotations
 
-import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..atomic_io import atomic_write_text
 from .catalog import SCHEMES
-from .render import render_schemes
+from .render import scheme_svg
 
 __all__ = ["SchemePicture", "scheme_picture", "write_scheme_pictures"]
 
@@ -50,10 +49,8 @@ def scheme_picture(name: str) -> SchemePicture:
 
 
 def _render(names: list[str]) -> dict[str, str]:
-    """``{name: svg text}``, rendered in a temporary folder (nothing else is left behind)."""
-    with tempfile.TemporaryDirectory(prefix="robctl-scheme-") as folder:
-        paths = render_schemes(folder, only=names, progress=False)
-        return {Path(p).stem: Path(p).read_text() for p in paths}
+    """``{name: svg text}`` of the catalog schemes ``names``."""
+    return {name: scheme_svg(name) for name in names}
 
 
 def write_scheme_pictures(out: str | Path, names: Iterable[str], *,
