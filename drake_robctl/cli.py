@@ -187,6 +187,13 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as err:  # the environment: a full disk, an unreachable scheduler, ...
         error = err
         status, message = 1, f"error: {_os_error_message(err)}"
+    except RuntimeError as err:  # a diverged run (e.g. gains past the stability limit) is no bug
+        from .simulation import SimulationDivergedError
+
+        if not isinstance(err, SimulationDivergedError):
+            raise
+        error = err
+        status, message = 1, f"error: {err}"
     except KeyboardInterrupt as err:
         error = err
         status, message = 130, "interrupted (finished runs are kept in the store)"

@@ -152,6 +152,14 @@ def test_bad_out_is_one_line_with_exit_code_2(command, kind, reason, tmp_path):
     assert_one_line_error(proc, 2, "--out", out, reason)
 
 
+def test_a_diverged_run_is_one_line_with_exit_code_1(tmp_path):
+    # a discrete PD loop at 10 ms with Kp = 1e6 N·m/rad is far past its sampled stability limit
+    proc = robctl("run", "ch2-pd-gravity-case1", "--set", "kp=1e6", "--set", "period=0.01",
+                  "--set", "duration=1", "--set", "trajectory_time=0.5", "--no-animation",
+                  "--out", str(tmp_path / "out"), cwd=tmp_path)
+    assert_one_line_error(proc, 1, "simulation diverged at t =")
+
+
 def test_debug_shows_the_traceback(tmp_path):
     proc = robctl("--debug", *QUICK_RUN, "--out", _bad_out("under a file", tmp_path),
                   cwd=tmp_path)
