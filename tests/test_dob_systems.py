@@ -351,23 +351,36 @@ def test_sampled_loop_rejects_a_plant_and_controller_of_different_sizes():
 
 def test_dob_block_schemes_are_in_the_catalog_and_wired_as_figs_7_8():
     names = {"dob_fig3_siso_pd_observer", "dob_fig3_siso_pd_alone",
+             "dob_fig3_siso_pd_observer_discrete",
              "dob_fig7_puma_pd_observer", "dob_fig8_puma_pd_gravity"}
     assert names <= set(SCHEMES.ids())
     assert {SCHEMES.get(n).document for n in names} == {"003"}
     gravity = SCHEMES.get("dob_fig8_puma_pd_gravity").build()
     assert isinstance(gravity, Scheme)
     c = _connections(gravity.diagram)
-    # τ̂_d = g(q_d): the nominal model fed the desired state, into the bank's a-priori input.
+    # τ̂_d = g(q_d): the nominal model fed the desired state, added at the actuation sum.
     assert c[("gravity_feedforward", "estimated_state")] == ("rectangle_trajectory",
                                                              "desired_state")
-    assert c[("pd_controller_bank", "torque_feedforward")] == ("gravity_feedforward",
-                                                               "generalized_force")
     assert c[("pd_controller_bank", "desired_acceleration")] == ("rectangle_trajectory",
                                                                  "desired_acceleration")
-    assert c[("puma560", "actuation")] == ("pd_controller_bank", "actuation")
+    assert c[("final_control_element", "u0")] == ("pd_controller_bank", "commanded_acceleration")
+    assert c[("actuation_sum", "u0")] == ("final_control_element", "y0")
+    assert c[("actuation_sum", "u1")] == ("gravity_feedforward", "generalized_force")
+    assert c[("puma560", "actuation")] == ("actuation_sum", "sum")
     assert c[("pd_controller_bank", "estimated_state")] == ("puma560", "state")
+    assert not any(dst == "disturbance_observer_bank" for dst, _ in c)
     assert gravity.models  # the feed-forward's model plant is kept alive
     c = _connections(SCHEMES.get("dob_fig7_puma_pd_observer").build().diagram)
-    assert c[("puma560", "actuation")] == ("pd_observer_bank", "actuation")
+    # Fig. 7: a → final control element M̂ and → the observers' numerical integrators;
+    # M̂a + M̂Kr·r → robot; the measured state back to both banks.
+    assert c[("disturbance_observer_bank", "commanded_acceleration")] == (
+        "pd_controller_bank", "commanded_acceleration")
+    assert c[("disturbance_observer_bank", "estimated_state")] == ("puma560", "state")
+    assert c[("actuation_sum", "u0")] == ("final_control_element", "y0")
+    assert c[("actuation_sum", "u1")] == ("disturbance_observer_bank", "disturbance_estimate")
+    assert c[("puma560", "actuation")] == ("actuation_sum", "sum")
     assert not any(dst == "gravity_feedforward" for dst, _ in c)
-    assert ("pd_observer_bank", "torque_feedforward") not in c
+    c = _connections(SCHEMES.get("dob_fig3_siso_pd_observer_discrete").build().diagram)
+    assert c[("disturbance_observer", "commanded_acceleration")] == (
+        "pd_controller", "commanded_acceleration")
+    assert c[("actuation_sum", "u1")] == ("disturbance_observer", "disturbance_estimate")

@@ -28,11 +28,15 @@ Stewart platform (document 002):
 
 Disturbance observers (document 003):
 
-* :class:`DecentralizedDOBController`: discrete bank of SISO P-D controllers, each with its
-  own disturbance observer (eqs. 15-17).
+* :class:`DiscretePDBank`: the bank of discrete SISO P-D controllers (eqs. 14-15), a block of
+  the Fig. 7 scheme beside the observers
+  (:class:`drake_robctl.observers.DiscreteDisturbanceObserver`);
+* :class:`DecentralizedDOBController`: the same P-D bank fused with its observers in one
+  system at one period, kept as the fast single-rate realization (tested equal).
 """
 
 from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
+from drake_robctl.controllers.discrete_pd_bank import DiscretePDBank
 from drake_robctl.controllers._model import ModelBasedController, validate_model_plant
 from drake_robctl.controllers.inverse_dynamics import InverseDynamicsController
 from drake_robctl.controllers.mrac import MRACLegController
@@ -69,6 +73,7 @@ __all__ = [
     "RobustCompensation",
     "QuadraticForm",
     "DecentralizedDOBController",
+    "DiscretePDBank",
     "SingularityDampingWarning",
     "WorkspacePDGravityController",
     "WorkspaceInverseDynamicsController",

@@ -21,14 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Context
+from pydrake.systems.primitives import Adder, Gain
 
-from ..controllers.decentralized_dob import DecentralizedDOBController
+from ..controllers.discrete_pd_bank import DiscretePDBank
+from ..observers.discrete_disturbance_observer import DiscreteDisturbanceObserver
 from ..planners.rectangle import puma_rectangle
 from ..planners.trajectory import JointTrajectory
 from ..plants.puma560 import PumaPerturbation, make_puma560_plant
 from ..simulation import SimulationDivergedError, SimulationSettings
 from ..validation import as_vector, check_positive
-from .joint_space import add_joint_loop
 from .scheme import Logs, Scheme, SchemeAssembly, read_logs, simulate_scheme
 
 __all__ = ["PD_OMEGA_N", "PD_ZETA", "start_inertia_estimate", "puma_pd_observer_bank_loop",
@@ -67,31 +68,49 @@ def start_inertia_estimate(q0, scale: float = 1.0) -> np.ndarray:
 
 
 def puma_pd_observer_bank_loop(trajectory: JointTrajectory, *, omega_r: float, period: float,
+                                 observer_period: float | None = None,
                                  omega_n: float = PD_OMEGA_N, zeta: float = PD_ZETA,
                                  inertia_estimate=None, gravity_feedforward: bool = False,
                                  payload_mass: float = 0.0, viscous_friction: bool = True,
                                  log_period: float = 1e-3) -> Scheme:
     """Puma 560 driven by a bank of discrete P-D controllers with disturbance observers (003, Fig. 7).
 
-    Blocks, in the order of Fig. 7: ``rectangle_trajectory`` (desired :math:`q_d, \\dot q_d,
-    \\ddot q_d`) → [``gravity_feedforward`` :math:`\\hat\\tau_d = g(q_d)`] →
-    ``pd_observer_bank`` (or ``pd_controller_bank`` when ``omega_r`` = 0) → ``puma560``, whose
-    state is fed back.  Per joint, at :math:`t_k = kT_s` (eqs. 14-17):
+    Blocks, in the order of Fig. 7 (each discrete block with its own period):
+
+    .. code-block:: text
+
+        rectangle_trajectory ─q_d, q̇_d, q̈_d─► pd_controller_bank (Ts) ─a─► final_control_element (M̂) ─► actuation_sum ─► puma560
+                  │                                  ▲        │                                            ▲   ▲           │
+                  │                                  │        └─a─► disturbance_observer_bank (To) ─τ̃──────┘   │           │
+                  └─q_d─► [gravity_feedforward g(q_d)] ─τ̂_d──────────────────────────────────────────────────────┘           │
+                                                     └───────────────────────── [q, q̇] ◄─────────────────────────────────────┘
+
+    Per joint, the P-D bank at :math:`t_k = kT_s` and the observers at :math:`t_j = jT_o`
+    (eqs. 14-17):
 
     .. math::
 
         a_k = \\omega_n^2 (q_{d,k} - q_k) + 2\\zeta\\omega_n(\\dot q_{d,k} - \\dot q_k) + \\ddot q_{d,k},
-        \\quad r_k = v_k - \\dot q_k,\\quad v_{k+1} = v_k + T_s a_k,\\\\
-        \\tau_m(t) = \\hat M (a_k + \\omega_r r_k) + \\hat\\tau_{d,k}, \\quad t \\in [t_k, t_{k+1}).
+        \\quad v_j = v_{j-1} + T_o \\bar a_j,\\quad r_j = v_j - \\dot q_j,\\\\
+        \\tau_m(t) = \\hat M a_k + \\hat M \\omega_r r_j + \\hat\\tau_d(t), \\quad t \\in [t_k, t_{k+1}) \\cap [t_j, t_{j+1}),
+
+    (:math:`\\bar a_j`: the acceleration the P-D bank holds just before :math:`t_j`; see
+    :class:`~drake_robctl.observers.DiscreteDisturbanceObserver`).  With :math:`T_o = T_s`
+    this is the paper's single-rate recursion exactly; the paper's Fig. 9 (dotted) has
+    :math:`T_o = 2T_s` ("an increase of the sampling interval (for the disturbance observers
+    only)").
 
     Parameters
     ----------
     trajectory : JointTrajectory
         Desired joint trajectory (6 joints).
     omega_r : float
-        Observer gain :math:`K_r` (1/s), >= 0; 0 gives P-D alone (Fig. 8, dotted).
+        Observer gain :math:`K_r` (1/s), >= 0; 0 leaves the observers out (P-D alone,
+        Fig. 8, dotted).
     period : float
-        Sample period :math:`T_s` (s), > 0.
+        Sample period :math:`T_s` of the P-D bank (s), > 0.
+    observer_period : float, optional
+        Sample period :math:`T_o` of the observers (s), > 0; default ``period``.
     omega_n, zeta : float
         P-D design, the same on every joint, > 0.
     inertia_estimate : (6,) array_like, optional
@@ -99,7 +118,7 @@ def puma_pd_observer_bank_loop(trajectory: JointTrajectory, *, omega_r: float, p
     gravity_feedforward : bool
         Add the exact gravity torque of the nominal model along :math:`q_d` (Drake
         ``InverseDynamics`` in gravity-compensation mode on a separate model plant fed the
-        desired state; Fig. 8, broken lines).
+        desired state; Fig. 8, broken lines) at the actuation sum.
     payload_mass : float
         Point mass at the flange of the simulated plant (kg), >= 0 (unknown to the controller).
     viscous_friction : bool
@@ -110,21 +129,28 @@ def puma_pd_observer_bank_loop(trajectory: JointTrajectory, *, omega_r: float, p
     Returns
     -------
     Scheme
-        Plant ``puma560``; blocks ``trajectory``, ``controller`` (and ``gravity_feedforward``);
-        scopes ``state``, ``desired_state``, ``actuation`` (held motor torque) and
-        ``disturbance_estimate`` (:math:`\\hat M K_r r`); ``models`` the feed-forward's model
-        plant; ``info`` the ``trajectory`` and ``inertia_estimate``.  The robot starts at rest
-        on :math:`q_d(0)`, the bank's model velocity and held torque at 0.
+        Blocks ``trajectory``, ``controller`` (the P-D bank), ``final_control_element``,
+        ``puma560`` and, when present, ``observer``, ``gravity_feedforward``,
+        ``actuation_sum``; scopes ``state``, ``desired_state``, ``actuation`` and, with the
+        observers, ``disturbance_estimate``.  The robot starts at rest
+        on :math:`q_d(0)`, the held acceleration and the observers' state at 0.
 
     Raises
     ------
     ValueError
         Naming the parameter, if a value is out of range.
+
+    Warns
+    -----
+    ObserverStabilityWarning
+        If :math:`\\omega_r T_o \\geq 2` (the observers' stability limit).
     """
     if not isinstance(trajectory, JointTrajectory) or trajectory.n != _N:
         raise ValueError("trajectory must be a JointTrajectory of the 6 Puma joints")
     omega_r = check_positive("omega_r", omega_r, allow_zero=True)
     period = check_positive("period", period)
+    observer_period = period if observer_period is None else check_positive(
+        "observer_period", observer_period)
     omega_n = check_positive("omega_n", omega_n)
     zeta = check_positive("zeta", zeta)
     payload_mass = check_positive("payload_mass", payload_mass, allow_zero=True)
@@ -134,27 +160,59 @@ def puma_pd_observer_bank_loop(trajectory: JointTrajectory, *, omega_r: float, p
 
     asm = SchemeAssembly("puma_rectangle_" + ("pd_observer" if omega_r > 0.0 else "pd")
                          + ("_gravity" if gravity_feedforward else ""))
-    feedforward = None
+    # Desired motion (q_d, q̇_d, q̈_d) along the rectangle.
+    source = asm.add("trajectory", trajectory.to_source(), name="rectangle_trajectory")
+    # Main controllers: the bank of discrete P-D controllers, a_k (eqs. 14-15).
+    pd = asm.add("controller", DiscretePDBank(_N, omega_n ** 2, 2.0 * zeta * omega_n, period),
+                 name="pd_controller_bank")
+    asm.connect(source.get_output_port_desired_state(), pd.get_input_port_desired_state())
+    asm.connect(source.get_output_port_desired_acceleration(),
+                pd.get_input_port_desired_acceleration())
+    # Final control element: M̂ turns the acceleration into a torque.
+    final = asm.add("final_control_element", Gain(m_hat))
+    asm.connect(pd.get_output_port_commanded_acceleration(), final.get_input_port())
+    torques = [final.get_output_port()]
+    # The robot, whose state is fed back.
+    plant = asm.add_plant("puma560", make_puma560_plant(
+        0.0, viscous_friction=viscous_friction,
+        perturbation=PumaPerturbation(payload_mass=payload_mass) if payload_mass > 0.0 else None))
+    state = plant.get_state_output_port()
+    asm.connect(state, pd.get_input_port_estimated_state())
+    observer = None
+    if omega_r > 0.0:
+        # Disturbance observers (eqs. 16-17): numerical integrators driven by a.
+        observer = asm.add("observer", DiscreteDisturbanceObserver(m_hat, omega_r,
+                                                                   observer_period, _N),
+                           name="disturbance_observer_bank")
+        asm.connect(pd.get_output_port_commanded_acceleration(),
+                    observer.get_input_port_commanded_acceleration())
+        asm.connect(state, observer.get_input_port_estimated_state())
+        torques.append(observer.get_output_port_disturbance_estimate())
     if gravity_feedforward:
+        # A-priori estimate τ̂_d = g(q_d) on a separate nominal model.
         model = make_puma560_plant()
         asm.keep(model)
         feedforward = asm.add("gravity_feedforward", InverseDynamics(
             model, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
-    perturbation = PumaPerturbation(payload_mass=payload_mass) if payload_mass > 0.0 else None
-    source, controller, plant = add_joint_loop(
-        asm, trajectory,
-        DecentralizedDOBController(_N, omega_n ** 2, 2.0 * zeta * omega_n, omega_r, m_hat, period,
-                                   torque_estimate=gravity_feedforward),
-        make_puma560_plant(0.0, viscous_friction=viscous_friction, perturbation=perturbation),
-        log_period=log_period, source_name="rectangle_trajectory",
-        controller_name="pd_observer_bank" if omega_r > 0.0 else "pd_controller_bank")
-    if feedforward is not None:
         asm.connect(source.get_output_port_desired_state(),
                     feedforward.get_input_port_estimated_state())
-        asm.connect(feedforward.get_output_port_generalized_force(),
-                    controller.get_input_port_torque_feedforward())
-    asm.scope("disturbance_estimate", controller.get_output_port_disturbance_estimate(),
-              log_period)
+        torques.append(feedforward.get_output_port_generalized_force())
+    if len(torques) > 1:
+        # τ_m = M̂ a + M̂ Kr r + τ̂_d (eqs. 17-18).
+        total = asm.add("actuation_sum", Adder(len(torques), _N))
+        for i, port in enumerate(torques):
+            asm.connect(port, total.get_input_port(i))
+        actuation = total.get_output_port()
+    else:
+        actuation = torques[0]
+    asm.connect(actuation, plant.get_actuation_input_port())
+
+    asm.scope("state", state, log_period)
+    asm.scope("desired_state", source.get_output_port_desired_state(), log_period)
+    asm.scope("actuation", actuation, log_period)
+    if observer is not None:
+        asm.scope("disturbance_estimate", observer.get_output_port_disturbance_estimate(),
+                  log_period)
 
     q0 = trajectory.q[0].copy()
 
@@ -162,7 +220,8 @@ def puma_pd_observer_bank_loop(trajectory: JointTrajectory, *, omega_r: float, p
         plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
 
     return asm.build(initialize=initialize,
-                     info=dict(trajectory=trajectory, inertia_estimate=m_hat, period=period))
+                     info=dict(trajectory=trajectory, inertia_estimate=m_hat, period=period,
+                               observer_period=observer_period))
 
 
 @dataclass(frozen=True)
@@ -203,7 +262,7 @@ def simulate_bank(scheme: Scheme, duration: float, *, accuracy: float = 1e-8) ->
     duration = check_positive("duration", duration)
     accuracy = check_positive("accuracy", accuracy)
     settings = SimulationSettings(integrator="runge_kutta3", accuracy=accuracy,
-                                  max_step=scheme.info["period"], state_bound=_STATE_BOUND,
+                                  max_step=min(scheme.info["period"], scheme.info["observer_period"]), state_bound=_STATE_BOUND,
                                   chunks=max(1, int(np.ceil(duration / 0.005))),
                                   wall_timeout=_WALL_TIMEOUT)
     context = scheme.create_context()
