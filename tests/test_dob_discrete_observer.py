@@ -150,3 +150,19 @@ def test_two_rate_lifted_map_is_the_product_of_the_two_one_ms_steps():
     assert rho_one < 1.0 < rho_two
     # Halving both rates (scale 0.5) gives P-D at 0.5 ms, observers at 1 ms: stable.
     assert sl.spectral_radius(sl.lifted_loop_matrix(two, q0, period_scale=0.5)) < 1.0
+
+
+def test_discrete_siso_step_load_rejects_the_load_and_finds_the_observer_pole(tmp_path):
+    from drake_robctl.experiments.runner import run_experiment
+
+    m = run_experiment("dob-siso-step-load-discrete", {}, tmp_path, animate=False,
+                       plots=False).metrics
+    # The integrator-model observer removes the load's steady-state error, P-D alone keeps
+    # τ_L/(M̂ωn²) = 1/(0.05·400).
+    assert m["steady_state_error_with_observer"] < 1e-6
+    assert m["steady_state_error_without_observer"] == pytest.approx(0.05, rel=1e-3)
+    assert m["disturbance_estimate_final"] == pytest.approx(1.0, rel=1e-6)
+    # Exact model: the residual pole 1 − ωr·Ts = 1 − 40·1e-3 is an eigenvalue of the lifted map.
+    assert m["observer_pole"] == pytest.approx(0.96)
+    assert m["observer_pole_in_loop_spectrum"] < 1e-9
+    assert m["sampled_loop_spectral_radius"] < 1.0

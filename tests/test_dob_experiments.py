@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -12,6 +13,9 @@ from drake_robctl.experiments import dob_rectangle as rect
 from drake_robctl.experiments.registry import ClaimResult, claims, get_experiment
 from drake_robctl.experiments.runner import run_experiment
 from drake_robctl.kinematics import puma560 as kin
+from drake_robctl.observers.discrete_disturbance_observer import (
+    ObserverStabilityWarning,
+)
 from drake_robctl.planners.rectangle import (
     RECTANGLE_CONFIG,
     RECTANGLE_ORIENTATION,
@@ -133,10 +137,15 @@ def test_siso_step_load_with_mismatched_inertia_changes_tracking(out):
 
 # ---------------------------------------------------------------------------- rectangle runs
 
+#: The 2 ms runs: the linearized sampled loop is unstable in each (see the test below).
+_TWO_MS = ("dob-rect-dob-1000-2ms", "dob-rect-dob-1000-2ms-single-rate",
+           "dob-rect-dob-2ms-inertia-minus20")
+
+
 def test_every_rectangle_experiment_runs_short_with_finite_metrics(short_rect_metrics):
     for eid, m in short_rect_metrics.items():
         assert set(rect.RECTANGLE_METRICS) <= set(m)
-        if eid == "dob-rect-dob-1000-2ms":
+        if eid in _TWO_MS:
             continue
         assert m["diverged"] == 0.0, eid
         for name in ("max_cartesian_error", "rms_cartesian_error", "max_error_x", "max_error_y",
@@ -182,16 +191,25 @@ def test_pd_alone_static_sag_is_gravity_over_servo_stiffness(out):
     np.testing.assert_allclose(e, predicted, atol=2e-3 * np.linalg.norm(predicted))
 
 
-def test_ts_2ms_loop_is_unstable_and_the_run_diverges(short_rect_metrics):
-    m2 = short_rect_metrics["dob-rect-dob-1000-2ms"]
+def test_ts_2ms_loops_are_unstable_and_the_runs_diverge(short_rect_metrics):
     m1 = short_rect_metrics["dob-rect-dob-1000-1ms"]
-    assert m2["diverged"] == 1.0 and 0.0 < m2["divergence_time"] < SHORT
-    assert m2["max_cartesian_error"] is None  # unbounded
-    assert m2["sampled_loop_spectral_radius"] > 1.0 > m1["sampled_loop_spectral_radius"]
-    # Linearized at the start, the coupled loop is stable up to 1.57 ms only (Kr·Ts < 2
-    # would allow 2 ms for decoupled joints with exact inertia).
+    two = short_rect_metrics["dob-rect-dob-1000-2ms"]          # observers 2 ms, P-D 1 ms
+    single = short_rect_metrics["dob-rect-dob-1000-2ms-single-rate"]
+    minus = short_rect_metrics["dob-rect-dob-2ms-inertia-minus20"]
+    for m in (two, single):
+        assert m["diverged"] == 1.0 and 0.0 < m["divergence_time"] < SHORT
+        assert m["max_cartesian_error"] is None  # unbounded
+    # Spectral radius per hyper-period (2 ms) of the lifted maps, from the blocks themselves.
+    assert two["sampled_loop_spectral_radius"] > single["sampled_loop_spectral_radius"] > 1.0
+    assert 1.0 < minus["sampled_loop_spectral_radius"] < two["sampled_loop_spectral_radius"]
+    assert m1["sampled_loop_spectral_radius"] < 1.0
+    # Linearized at the start, the coupled single-rate loop is stable up to 1.57 ms only
+    # (Kr·Ts < 2 would allow 2 ms for decoupled joints with exact inertia).
     assert 1.0e-3 < m1["max_stable_period"] < 2.0e-3
-    assert m1["max_stable_period"] == pytest.approx(m2["max_stable_period"])
+    assert m1["max_stable_period"] == pytest.approx(single["max_stable_period"])
+    # At two rates the observers' period is 2 × the P-D one: the limit on the P-D period is
+    # below half the single-rate one... or near it: the observer is what goes unstable.
+    assert two["max_stable_period"] < m1["max_stable_period"]
 
 
 def test_sampled_velocity_loops_have_poles_one_minus_kr_ts_times_eig_minv_mhat():
@@ -207,20 +225,20 @@ def test_sampled_velocity_loops_have_poles_one_minus_kr_ts_times_eig_minv_mhat()
     mu = np.linalg.eigvals(np.linalg.solve(plant.CalcMassMatrix(ctx), np.diag(m_hat))).real
     assert mu.max() > 1.2 and mu.min() < 0.9
     for ts in (1e-3, 2e-3):
-        scheme = puma_pd_observer_bank_loop(joint, omega_r=1000.0, period=ts, omega_n=1e-6,
-                                              viscous_friction=False)
-        A = sl.sampled_loop_matrix(sl.rest_linearization(scheme.plant, q0),
-                                   scheme.blocks["controller"])
-        assert A.shape == (18, 18)  # [q; q̇; v]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ObserverStabilityWarning)
+            scheme = puma_pd_observer_bank_loop(joint, omega_r=1000.0, period=ts, omega_n=1e-6,
+                                                viscous_friction=False)
+        A = sl.lifted_loop_matrix(scheme, q0)
+        assert A.shape == (30, 30)  # [q; q̇; a; v; r]
         ev = np.linalg.eigvals(A)
         for pole in 1.0 - ts * 1000.0 * mu:
             assert np.min(np.abs(ev - pole)) < 1e-4
     # So at Ts = 2 ms one pole is 1 - 2·1.26 = -1.52: unstable.
     assert (1.0 - 2e-3 * 1000.0 * mu).min() < -1.5
-    # P-D alone: the unused model velocity is left out of the loop.
+    # P-D alone: the loop is [q; q̇; a].
     scheme = puma_pd_observer_bank_loop(joint, omega_r=0.0, period=1e-3)
-    assert sl.sampled_loop_matrix(sl.rest_linearization(scheme.plant, q0),
-                                  scheme.blocks["controller"]).shape == (12, 12)
+    assert sl.lifted_loop_matrix(scheme, q0).shape == (18, 18)
 
 
 def test_rectangle_run_with_plots_and_animation_writes_fig8_files(out):
@@ -252,7 +270,7 @@ def test_dob_claims_evaluate_on_measured_metrics(out, short_rect_metrics):
     metrics["dob-siso-step-load"] = run_experiment(
         "dob-siso-step-load", STEP_LOAD, out / "claims", animate=False, plots=False).metrics
     mine = [c for c in claims() if c.id.startswith("003-")]
-    assert len(mine) == 11
+    assert len(mine) == 13
     results = {c.id: c.evaluate({e: metrics[e] for e in c.experiments}) for c in mine}
     for cid, r in results.items():
         assert isinstance(r, ClaimResult) and r.measured, cid

@@ -31,6 +31,11 @@ logged for the plots, the model velocity of a joint without observer) are left o
 loop: their modes (0, or 1 for an unused integrator) say nothing about the robot.  For the
 bank with observers the loop acts on :math:`[q; \\dot q; v]` (18 states); for P-D alone on
 :math:`[q; \\dot q]` (12).
+
+:func:`lifted_loop_matrix` does the same for a whole scheme of separate discrete blocks, each
+with its own period (the P-D bank at 1 ms and the observers at 2 ms of the paper's Fig. 9):
+it reads the wiring from the diagram, linearizes every block by Drake, and composes their
+simultaneous updates and the plant's held-torque flow over one hyper-period.
 """
 
 from __future__ import annotations

@@ -3,6 +3,16 @@
 Document 003, section "Robot positional control with disturbance observers", eqs. 14-18 and
 Fig. 7: one SISO P-D controller with a desired-acceleration feed-forward and one simple
 disturbance observer per joint, all sampled with period :math:`T_s`.
+
+This is the *fused, single-rate* realization of the Fig. 7 scheme: P-D bank, final control
+element and observers in one system with one period.  The scheme itself
+(:func:`drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_loop`) wires
+them as the paper draws them, as separate blocks
+(:class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank`,
+:class:`~drake_robctl.observers.DiscreteDisturbanceObserver`, a gain and an Adder), each with
+its own period; this one is kept as the fast realization of the single-rate case (the
+separated scheme costs ~1.3-1.5× its wall time on the rectangle run), tested equal to the
+separated scheme to round-off (``tests/test_dob_discrete_observer.py``).
 """
 
 from __future__ import annotations
@@ -61,7 +71,8 @@ _DOC = """Bank of discrete SISO P-D controllers, each with its own disturbance o
 
     For an exact inertia estimate the sampled secondary velocity loop has the pole
     :math:`1 - K_r T_s`; it is stable only for :math:`K_r T_s < 2` (the paper's "stability
-    limit" at :math:`T_s` = 2 ms for :math:`\\omega_r` = 1000 1/s).  This is not enforced.
+    limit" at :math:`T_s` = 2 ms for :math:`\\omega_r` = 1000 1/s).  This is not enforced
+    here; the separated :class:`~drake_robctl.observers.DiscreteDisturbanceObserver` warns.
     On a joint with :math:`K_r = 0` the model velocity :math:`v` is still integrated (and
     exposed) but does not act on the torque.
 

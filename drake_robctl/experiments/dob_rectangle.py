@@ -11,9 +11,12 @@ Setting (our choices where the paper gives nothing; all are parameters)
 * **Robot**: the Puma 560 ``MultibodyPlant`` (Corke's model, with its viscous joint friction
   :math:`BG^2`, no Coulomb friction), **continuous-time**, integrated by Drake's
   error-controlled RK3 with steps of at most the controller period.  The controller is the
-  discrete :class:`~drake_robctl.controllers.decentralized_dob.DecentralizedDOBController`
-  sampled at :math:`T_s` whose torque is held (zero-order hold) between samples: a digital
-  controller on a continuous robot, as in the paper.
+  discrete bank of P-D controllers
+  (:class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank`, :math:`T_s`) and of
+  disturbance observers
+  (:class:`~drake_robctl.observers.discrete_disturbance_observer.DiscreteDisturbanceObserver`,
+  :math:`T_o`) whose torque is held (zero-order hold) between samples: a digital controller
+  on a continuous robot, as in the paper.
 * **Path**: a 0.3 m (along y) × 0.2 m (along z) rectangle in the vertical plane x = 0.55 m in
   front of the robot, centred at (0.55, 0, −0.2) m in the base frame (shoulder height is
   z = 0), tool pointing along +x (the orientation of the named pose ``qn``), cruise speed
@@ -32,8 +35,11 @@ Setting (our choices where the paper gives nothing; all are parameters)
   desired state), on the controller's ``torque_feedforward`` input.
 * **Payload**: a point mass ``payload_mass`` at the flange origin of the *simulated* plant
   (``PumaPerturbation(payload_mass=...)``); the controller does not know it.
-* **Ts = 2 ms**: the paper raises the sampling interval "for the disturbance observers only";
-  the controller here has one period, so P-D *and* observer are sampled at 2 ms.
+* **Two rates**: the P-D bank and the observer bank are separate discrete blocks, each with
+  its own period.  The paper raises the sampling interval "for the disturbance observers
+  only" to 2 ms: ``dob-rect-dob-1000-2ms`` (P-D at 1 ms) and, at the same two rates, the
+  −20 % inertia estimate ``dob-rect-dob-2ms-inertia-minus20``;
+  ``dob-rect-dob-1000-2ms-single-rate`` samples both at 2 ms.
 
 Layout: the block scheme is
 :func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_loop`, the path
@@ -62,11 +68,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_robctl.analysis.rectangle_tracking import cartesian_errors, rectangle_error_metrics
+from drake_robctl.analysis.rectangle_tracking import (
+    cartesian_errors,
+    rectangle_error_metrics,
+)
 from drake_robctl.analysis.sampled_loop import (
+    lifted_loop_matrix,
     max_stable_period,
-    rest_linearization,
-    sampled_loop_matrix,
     spectral_radius,
 )
 from drake_robctl.experiments import dob_figures as figures
@@ -150,7 +158,7 @@ def rectangle_task(params: dict) -> RectangleTask:
 # The study
 # ----------------------------------------------------------------------------------------------
 
-def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
+def _parameters(*, omega_r=0.0, period=1e-3, observer_period=None, gravity_feedforward=False,
                 inertia_estimate_scale=1.0, payload_mass=0.0) -> tuple[Parameter, ...]:
     d = _TASK
     return (
@@ -158,7 +166,10 @@ def _parameters(*, omega_r=0.0, period=1e-3, gravity_feedforward=False,
                   "simulated time (the default covers holds and the whole rectangle)", low=1e-3),
         Parameter("omega_r", float(omega_r), "1/s", "observer gain Kr = bandwidth (0: P-D alone)",
                   low=0.0),
-        Parameter("period", float(period), "s", "controller sample period Ts", low=1e-5, high=0.05),
+        Parameter("period", float(period), "s", "P-D bank sample period Ts", low=1e-5, high=0.05),
+        Parameter("observer_period", float(period if observer_period is None else observer_period),
+                  "s", "disturbance-observer sample period To (the paper's Fig. 9, dotted: "
+                  "2 ms with P-D at 1 ms)", low=1e-5, high=0.05),
         Parameter("gravity_feedforward", bool(gravity_feedforward), "",
                   "add the exact gravity torque g(q_d) as a-priori estimate τ̂_d"),
         Parameter("inertia_estimate_scale", float(inertia_estimate_scale), "",
@@ -195,7 +206,7 @@ def _scheme(params: dict, trajectory: JointTrajectory) -> Scheme:
     q0 = trajectory.q[0]
     return puma_pd_observer_bank_loop(
         trajectory, omega_r=params["omega_r"], period=params["period"],
-        omega_n=params["omega_n"], zeta=params["zeta"],
+        observer_period=params["observer_period"], omega_n=params["omega_n"], zeta=params["zeta"],
         inertia_estimate=start_inertia_estimate(q0, params["inertia_estimate_scale"]),
         gravity_feedforward=params["gravity_feedforward"], payload_mass=params["payload_mass"],
         viscous_friction=params["viscous_friction"])
@@ -209,7 +220,7 @@ _PD_KEYS = ("duration", "period", "inertia_estimate_scale", "payload_mass", "ome
 @functools.lru_cache(maxsize=16)
 def _pd_reference_cached(key: tuple) -> dict:
     params = dict(key)
-    params.update(omega_r=0.0, gravity_feedforward=False)
+    params.update(omega_r=0.0, gravity_feedforward=False, observer_period=params["period"])
     path, trajectory = puma_rectangle(rectangle_task(params))
     run = simulate_bank(_scheme(params, trajectory), params["duration"],
                         accuracy=params["accuracy"])
@@ -286,27 +297,26 @@ def rectangle_study(params: dict) -> RectangleStudy:
         reference = _pd_reference(params)
     return RectangleStudy(path, trajectory, scheme, run, t, x[:, :_N], x[:, _N:],
                           logs["desired_state"][:n, :_N], logs["actuation"][:n],
-                          logs["disturbance_estimate"][:n], p, e, reference)
+                          logs["disturbance_estimate"][:n] if "disturbance_estimate" in logs
+                          else np.zeros((n, _N)), p, e, reference)
 
 
 # ----------------------------------------------------------------------------------------------
 # Metrics
 # ----------------------------------------------------------------------------------------------
 
-def _sampled_loop_metrics(study: RectangleStudy) -> dict:
-    """Spectral radius of the sampled loop linearized at rest on the first corner, and the
-    largest period for which it is stable (the same bank resampled)."""
+def _sampled_loop_metrics(study: RectangleStudy, params: dict) -> dict:
+    """Spectral radius of the sampled loop linearized at rest on the first corner (the lifted
+    map over one hyper-period, max(Ts, To) here), and the largest P-D period for which it is
+    stable (every block resampled, To/Ts kept)."""
     q0 = study.trajectory.q[0]
-    plant = rest_linearization(study.scheme.plant, q0)
-    bank = study.scheme.blocks["controller"]
-    x0 = np.concatenate([q0, np.zeros(_N)])
 
-    def rho(controller) -> float:
-        return spectral_radius(sampled_loop_matrix(
-            plant, controller, operating_inputs={"estimated_state": x0, "desired_state": x0}))
+    def rho(scale: float) -> float:
+        return spectral_radius(lifted_loop_matrix(study.scheme, q0, period_scale=scale))
 
-    return {"sampled_loop_spectral_radius": rho(bank),
-            "max_stable_period": max_stable_period(lambda ts: rho(bank.with_period(ts)))}
+    period = params["period"]
+    return {"sampled_loop_spectral_radius": rho(1.0),
+            "max_stable_period": max_stable_period(lambda ts: rho(ts / period))}
 
 
 def rectangle_metrics(study: RectangleStudy, params: dict) -> dict:
@@ -322,7 +332,7 @@ def rectangle_metrics(study: RectangleStudy, params: dict) -> dict:
                              float(np.abs(study.torque).max()) if study.t.size else float("nan"))
     metrics["diverged"] = float(study.diverged)
     metrics["divergence_time"] = study.run.divergence_time
-    metrics.update(_sampled_loop_metrics(study))
+    metrics.update(_sampled_loop_metrics(study, params))
     return metrics
 
 
@@ -364,6 +374,8 @@ def _label(params: dict) -> str:
         if params["gravity_feedforward"]:
             s += " + gravity feed-forward"
     s += f", Ts = {1e3 * params['period']:g} ms"
+    if params["omega_r"] > 0.0 and params["observer_period"] != params["period"]:
+        s += f" (observers {1e3 * params['observer_period']:g} ms)"
     if params["inertia_estimate_scale"] != 1.0:
         s += f", M̂ × {params['inertia_estimate_scale']:g}"
     if params["payload_mass"] > 0.0:
@@ -381,10 +393,20 @@ class _Spec:
     title: str
     omega_r: float = 0.0
     period: float = 1e-3
+    observer_period: float | None = None
     gravity_feedforward: bool = False
+    note: str = ""
     inertia_estimate_scale: float = 1.0
     payload_mass: float = 0.0
 
+
+#: The paper's words for its two-rate run (Fig. 9, dotted).
+_TWO_RATE_NOTE = (
+    "The paper's two-rate setting: \"the effect of an increase of the sampling interval (for "
+    "the disturbance observers only) is also examined; setting Ts = 2 ms (stability limit of "
+    "the secondary velocity feedback loops) leads to short relatively large transients at each "
+    "corner of the trajectory, but does not decrease the tracking accuracy\" (003, Simulation "
+    "results): observers at To = 2 ms (ωr·To = 2, the limit), P-D bank at 1 ms.  ")
 
 _SPECS = (
     _Spec("dob-rect-pd", "Puma rectangle: P-D control alone (Fig. 8, dotted)"),
@@ -394,8 +416,16 @@ _SPECS = (
           "(Figs. 8-9, full)", omega_r=1000.0),
     _Spec("dob-rect-dob-143-1ms", "Puma rectangle: P-D + observers, ωr = 143 1/s, Ts = 1 ms "
           "(Fig. 9, broken)", omega_r=143.0),
-    _Spec("dob-rect-dob-1000-2ms", "Puma rectangle: P-D + observers, ωr = 1000 1/s, Ts = 2 ms "
-          "(Fig. 9, dotted)", omega_r=1000.0, period=2e-3),
+    _Spec("dob-rect-dob-1000-2ms", "Puma rectangle: P-D at 1 ms + observers at 2 ms, ωr = 1000 1/s "
+          "(Fig. 9, dotted)", omega_r=1000.0, period=1e-3, observer_period=2e-3,
+          note=_TWO_RATE_NOTE),
+    _Spec("dob-rect-dob-1000-2ms-single-rate", "Puma rectangle: P-D and observers both at 2 ms, "
+          "ωr = 1000 1/s (single-rate variant of Fig. 9, dotted)", omega_r=1000.0, period=2e-3,
+          note="Single-rate variant: P-D bank and observers both sampled at Ts = 2 ms (not the "
+               "paper's setting, which samples the observers only at 2 ms).  "),
+    _Spec("dob-rect-dob-2ms-inertia-minus20", "Puma rectangle: P-D at 1 ms + observers at 2 ms, "
+          "inertia estimate −20 %", omega_r=1000.0, period=1e-3, observer_period=2e-3,
+          inertia_estimate_scale=0.8, note=_TWO_RATE_NOTE),
     _Spec("dob-rect-dob-inertia-plus20", "Puma rectangle: P-D + observers, inertia estimate +20 %",
           omega_r=1000.0, inertia_estimate_scale=1.2),
     _Spec("dob-rect-dob-inertia-minus20", "Puma rectangle: P-D + observers, inertia estimate −20 %",
@@ -404,7 +434,7 @@ _SPECS = (
           "the controller", omega_r=1000.0, payload_mass=10.0),
 )
 
-#: Ids of the eight rectangle experiments.
+#: Ids of the rectangle experiments.
 RECTANGLE_EXPERIMENTS = tuple(s.id for s in _SPECS)
 
 _DESCRIPTION = (
@@ -412,17 +442,21 @@ _DESCRIPTION = (
     "rectangle in the vertical plane x = 0.55 m at 0.25 m/s with 0.2 s ramps at the corners "
     "(0.5 s rest before and after), driven by the discrete bank of P-D controllers "
     "(ωn = 20 rad/s, ζ = 1, acceleration feed-forward, M̂ = diag M(q0)) with or without "
-    "disturbance observers and exact gravity feed-forward, torque held between samples.  "
+    "disturbance observers (each block with its own sample period) and exact gravity "
+    "feed-forward, torque held between samples.  "
     "Metrics: workspace position errors, their ratio to P-D alone with the same parameters, "
-    "divergence, and the linearized sampled loop's spectral radius and stability limit on Ts.")
+    "divergence, and the spectral radius of the linearized sampled loop (the lifted map over "
+    "one hyper-period, composed from the blocks' own linearizations) and its stability limit "
+    "on Ts.")
 
 for _spec in _SPECS:
     define_experiment(
         id=_spec.id,
         title=_spec.title,
         source="003 Figs. 7-9",
-        description=_DESCRIPTION,
+        description=_spec.note + _DESCRIPTION,
         parameters=_parameters(omega_r=_spec.omega_r, period=_spec.period,
+                               observer_period=_spec.observer_period,
                                gravity_feedforward=_spec.gravity_feedforward,
                                inertia_estimate_scale=_spec.inertia_estimate_scale,
                                payload_mass=_spec.payload_mass),
@@ -498,26 +532,58 @@ def _claim_omega143(m) -> ClaimResult:
         f"{_fmt(sa)}; still {1.0 / rb:.3g}× better than P-D alone", holds)
 
 
-def _claim_two_ms(m) -> ClaimResult:
-    a = _m(m, "dob-rect-dob-1000-1ms", "max_cartesian_error_motion")
-    b = _m(m, "dob-rect-dob-1000-2ms", "max_cartesian_error_motion")
-    div = _m(m, "dob-rect-dob-1000-2ms", "diverged")
-    when = _m(m, "dob-rect-dob-1000-2ms", "divergence_time")
-    rho = _m(m, "dob-rect-dob-1000-2ms", "sampled_loop_spectral_radius")
-    ts_max = _m(m, "dob-rect-dob-1000-2ms", "max_stable_period")
-    tail = (f"; the sampled loop linearized at the start has spectral radius {rho:.3g} at "
-            f"Ts = 2 ms and is stable only for Ts < {1e3 * ts_max:.3g} ms (P-D and observers "
-            f"both sampled at Ts here; the paper changed it for the observers only)")
+def _limit_text(omega_r: float, observer_period: float) -> str:
+    product = omega_r * observer_period
+    return (f"the paper sits on its own stability limit: ωr·To = {omega_r:g} × "
+            f"{1e3 * observer_period:g} ms = {product:g} (limit 2), i.e. the decoupled, "
+            f"exact-inertia observer pole 1 − ωr·To = {1.0 - product:g} is on the unit circle")
+
+
+def _claim_corner_run(exp, what, rate_ratio):
+    """The paper's Ts = 2 ms sentence judged on experiment ``exp``."""
+    def evaluate(m) -> ClaimResult:
+        a = _m(m, _OBS, "max_cartesian_error_motion")
+        b = _m(m, exp, "max_cartesian_error_motion")
+        div = _m(m, exp, "diverged")
+        when = _m(m, exp, "divergence_time")
+        rho = _m(m, exp, "sampled_loop_spectral_radius")
+        ts_max = _m(m, exp, "max_stable_period")
+        tail = (f"; {_limit_text(1000.0, 2e-3)}; linearized at the start, the coupled sampled "
+                f"loop has spectral radius {rho:.3g} per hyper-period ({what}) and is stable "
+                f"only for a P-D period Ts < {1e3 * ts_max:.3g} ms (observers at "
+                f"{rate_ratio:g}·Ts = {1e3 * rate_ratio * ts_max:.3g} ms)")
+        if div == 1.0:
+            return ClaimResult(f"{what}: the closed loop is unstable, the run diverged at "
+                               f"t = {when:.3g} s" + tail, False)
+        ca = _m(m, _OBS, "max_error_at_corners")
+        cb = _m(m, exp, "max_error_at_corners")
+        holds = bool(np.isfinite(a) and np.isfinite(b) and b <= _NOT_SIGNIFICANTLY * a)
+        return ClaimResult(
+            f"{what}: max error during the motion {_fmt(b)} vs {_fmt(a)} at 1 ms ({b / a:.3g}×; "
+            f"judged: ≤ {_NOT_SIGNIFICANTLY:g}×); near the corners {_fmt(cb)} vs {_fmt(ca)}"
+            + tail, holds)
+    return evaluate
+
+
+def _claim_two_rate_inertia(m) -> ClaimResult:
+    exp = "dob-rect-dob-2ms-inertia-minus20"
+    nominal = _m(m, _OBS, "max_cartesian_error")
+    err = _m(m, exp, "max_cartesian_error")
+    div = _m(m, exp, "diverged")
+    when = _m(m, exp, "divergence_time")
+    rho = _m(m, exp, "sampled_loop_spectral_radius")
+    rho_nominal = _m(m, "dob-rect-dob-1000-2ms", "sampled_loop_spectral_radius")
+    tail = (f"; spectral radius of the lifted 2 ms loop {rho:.3g} with M̂ −20 % vs "
+            f"{rho_nominal:.3g} with the nominal estimate (a smaller M̂ lowers the effective "
+            f"observer gain M̂·ωr: the most negative residual pole 1 − ωr·To·eig(M⁻¹M̂) moves "
+            f"from outside the unit circle toward it); "
+            + _limit_text(1000.0, 2e-3))
     if div == 1.0:
-        return ClaimResult(f"with Ts = 2 ms the closed loop is unstable: the run diverged at "
-                           f"t = {when:.3g} s" + tail, False)
-    ca = _m(m, "dob-rect-dob-1000-1ms", "max_error_at_corners")
-    cb = _m(m, "dob-rect-dob-1000-2ms", "max_error_at_corners")
-    holds = bool(np.isfinite(a) and np.isfinite(b) and b <= _NOT_SIGNIFICANTLY * a)
-    return ClaimResult(
-        f"max error during the motion {_fmt(b)} at Ts = 2 ms vs {_fmt(a)} at 1 ms ({b / a:.3g}×; "
-        f"judged: ≤ {_NOT_SIGNIFICANTLY:g}×); near the corners {_fmt(cb)} vs {_fmt(ca)}" + tail,
-        holds)
+        return ClaimResult(f"the run diverged at t = {when:.3g} s" + tail, False)
+    holds = bool(np.isfinite(err) and np.isfinite(nominal) and err <= _NOT_SIGNIFICANTLY * nominal)
+    return ClaimResult(f"max error {_fmt(err)} vs {_fmt(nominal)} for observers at 1 ms with the "
+                       f"nominal estimate ({err / nominal:.3g}×; judged: ≤ "
+                       f"{_NOT_SIGNIFICANTLY:g}×)" + tail, holds)
 
 
 def _claim_inertia(m) -> ClaimResult:
@@ -584,11 +650,31 @@ register_claim(Claim(
 register_claim(Claim(
     id="003-fig9-ts-2ms",
     source="003 Fig. 9",
-    text="Setting Ts = 2 ms (the stability limit of the secondary velocity loops) leads to short, "
-         "relatively large transients at each corner but does not decrease the tracking accuracy.",
-    paper_value="corner transients, same accuracy",
+    text="Setting Ts = 2 ms for the disturbance observers only (the stability limit of the "
+         "secondary velocity loops) leads to short, relatively large transients at each corner "
+         "but does not decrease the tracking accuracy.",
+    paper_value="corner transients, same accuracy (observers at 2 ms, P-D at 1 ms)",
     experiments=(_OBS, "dob-rect-dob-1000-2ms"),
-    evaluate=_claim_two_ms,
+    evaluate=_claim_corner_run("dob-rect-dob-1000-2ms", "observers at 2 ms, P-D at 1 ms", 2.0),
+))
+register_claim(Claim(
+    id="003-fig9-ts-2ms-single-rate",
+    source="003 Fig. 9",
+    text="(Our variant, not the paper's setting) The same sentence with P-D and observers both "
+         "sampled at Ts = 2 ms.",
+    paper_value="corner transients, same accuracy",
+    experiments=(_OBS, "dob-rect-dob-1000-2ms-single-rate"),
+    evaluate=_claim_corner_run("dob-rect-dob-1000-2ms-single-rate",
+                               "P-D and observers both at 2 ms", 1.0),
+))
+register_claim(Claim(
+    id="003-fig9-ts-2ms-inertia-minus20",
+    source="003 Simulation results",
+    text="The control system is insensitive to underestimation (−20 %) of the inertia matrix, "
+         "here at the paper's two-rate setting (observers at 2 ms, P-D at 1 ms).",
+    paper_value="insensitive to −20 % inertia error",
+    experiments=(_OBS, "dob-rect-dob-1000-2ms", "dob-rect-dob-2ms-inertia-minus20"),
+    evaluate=_claim_two_rate_inertia,
 ))
 register_claim(Claim(
     id="003-robust-inertia-20pct",

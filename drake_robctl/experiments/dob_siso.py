@@ -7,6 +7,8 @@
 * ``dob-siso-step-load``: the servomechanism of Fig. 3 simulated with and without the observer
   (a rest-to-rest move, then a step load torque): the tracking response is unchanged by the
   observer (eq. 3) and the load is rejected with zero steady-state error only with it (eq. 4).
+* ``dob-siso-step-load-discrete``: the same with the paper's digital implementation (discrete
+  P-D and discrete observer at 1 ms), and the sampled loop's spectral radius and observer pole.
 
 Block scheme: :func:`~drake_robctl.schemes.servo_disturbance_observer.servo_pd_observer_loop`
 (Figs. 1-3 as built: P-D main loop, integrator model observer driven by the basic control
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_robctl.analysis import dob_sensitivity as ds
+from drake_robctl.analysis.sampled_loop import lifted_loop_matrix, spectral_radius
 from drake_robctl.experiments import dob_figures as figures
 from drake_robctl.experiments.registry import (
     Claim,
@@ -42,6 +45,7 @@ from drake_robctl.experiments.skeleton import define_experiment
 from drake_robctl.planners.rest_to_rest import rest_to_rest_trajectory
 from drake_robctl.schemes.scheme import simulate_scheme
 from drake_robctl.schemes.servo_disturbance_observer import (
+    FIG3_SAMPLE_PERIOD,
     FIG3_SETTINGS,
     servo_pd_observer_loop,
 )
@@ -50,6 +54,7 @@ from drake_robctl.simulation import SimulationSettings
 __all__ = [
     "SENSITIVITY_METRICS",
     "STEP_LOAD_METRICS",
+    "STEP_LOAD_DISCRETE_METRICS",
     "STEP_LOAD_SIMULATION",
     "SensitivityStudy",
     "StepLoadStudy",
@@ -57,6 +62,7 @@ __all__ = [
     "sensitivity_metrics",
     "step_load_study",
     "step_load_metrics",
+    "step_load_discrete_metrics",
 ]
 
 # ----------------------------------------------------------------------------------------------
@@ -229,6 +235,19 @@ _STEP_LOAD_PARAMETERS = (
 )
 
 
+def _step_load_parameters(sample_period: float) -> tuple[Parameter, ...]:
+    return _STEP_LOAD_PARAMETERS + (
+        Parameter("sample_period", sample_period, "s",
+                  "0: the continuous scheme of Figs. 1-3; > 0: the paper's digital "
+                  "implementation, discrete P-D and discrete observer sampled at this period",
+                  low=0.0, high=0.05),)
+
+
+#: Metrics of the discrete variant: those of the continuous one, and the sampled loop's.
+STEP_LOAD_DISCRETE_METRICS = STEP_LOAD_METRICS + (
+    "sampled_loop_spectral_radius", "observer_pole", "observer_pole_in_loop_spectrum")
+
+
 #: Drake's error-controlled RK3 at a 1e-10 target accuracy (steps <= 0.1 s), in one piece.
 STEP_LOAD_SIMULATION = SimulationSettings(integrator="runge_kutta3", accuracy=1e-10,
                                           max_step=0.1, chunks=1)
@@ -250,6 +269,7 @@ class StepLoadStudy:
 
     signals: dict[str, np.ndarray]
     predicted_error_without_observer: float
+    scheme: object = None
 
 
 def step_load_study(params: dict) -> StepLoadStudy:
@@ -277,8 +297,11 @@ def step_load_study(params: dict) -> StepLoadStudy:
             damping=params["damping"], stiffness=params["stiffness"],
             load_torque=params["load_torque"], load_time=params["load_time"],
             desired_trajectory=trajectory,
-            acceleration_feedforward=params["acceleration_feedforward"])
+            acceleration_feedforward=params["acceleration_feedforward"],
+            sample_period=params["sample_period"] or None)
         runs[with_observer] = simulate_scheme(scheme, t_final, settings=STEP_LOAD_SIMULATION)
+        if with_observer:
+            observer_scheme = scheme
     w, wo = runs[True], runs[False]
     n = min(w.time("state").size, wo.time("state").size)
     t = w.time("state")[:n]
@@ -298,7 +321,7 @@ def step_load_study(params: dict) -> StepLoadStudy:
         "torque_with_observer": w["actuation"][:n, 0],
         "torque_without_observer": wo["actuation"][:n, 0],
         "disturbance_estimate": w["disturbance_estimate"][:n, 0],
-    }, predicted)
+    }, predicted, observer_scheme)
 
 
 def step_load_metrics(study: StepLoadStudy, params: dict) -> dict:
@@ -332,6 +355,26 @@ def step_load_metrics(study: StepLoadStudy, params: dict) -> dict:
     }
 
 
+def step_load_discrete_metrics(study: StepLoadStudy, params: dict) -> dict:
+    """Metrics of ``dob-siso-step-load-discrete``: those of :func:`step_load_metrics`, and
+
+    - ``sampled_loop_spectral_radius``: of the lifted map of the simulated scheme linearized
+      at rest (:func:`~drake_robctl.analysis.sampled_loop.lifted_loop_matrix`);
+    - ``observer_pole``: the closed form :math:`1 - \\omega_r T_s` of the residual loop, a
+      pole of the sampled loop when :math:`\\hat M = M` (with a mismatch the residual couples
+      with the P-D loop);
+    - ``observer_pole_in_loop_spectrum``: distance from it to the nearest eigenvalue of that map.
+    """
+    metrics = step_load_metrics(study, params)
+    loop = lifted_loop_matrix(study.scheme, [0.0])
+    pole = 1.0 - params["omega_r"] * params["sample_period"]
+    metrics["sampled_loop_spectral_radius"] = spectral_radius(loop)
+    metrics["observer_pole"] = pole
+    metrics["observer_pole_in_loop_spectrum"] = float(np.min(np.abs(np.linalg.eigvals(loop)
+                                                                    - pole)))
+    return metrics
+
+
 def _record_step_load(study: StepLoadStudy, params: dict, ctx) -> None:
     ctx.save_signals("siso_step_load", **study.signals)
 
@@ -346,12 +389,34 @@ define_experiment(
         "disturbance observer (ωr).  A quintic rest-to-rest move, then a step load torque: the "
         "tracking response is the same with and without the observer (exact model), and only "
         "the observer removes the steady-state error τ_L/(M̂ωn²) of the load."),
-    parameters=_STEP_LOAD_PARAMETERS,
+    parameters=_step_load_parameters(0.0),
     study=step_load_study,
     measure=step_load_metrics,
     figures=figures.step_load_figures,
     record=_record_step_load,
     metrics=STEP_LOAD_METRICS,
+    tags=("003", "siso"),
+)
+
+define_experiment(
+    id="dob-siso-step-load-discrete",
+    title="The same servomechanism as the paper implements it: discrete P-D and discrete "
+          "observer at 1 ms (Figs. 3 and 7, one joint)",
+    source="003 Fig. 3, Fig. 7, eqs. 14-17",
+    description=(
+        "The dob-siso-step-load servo with the paper's digital implementation (\"both in "
+        "discrete-time\", Fig. 7 for one joint): a discrete P-D controller (eqs. 14-15) and a "
+        "discrete disturbance observer, a numerical integrator driven by the commanded "
+        "acceleration (eqs. 16-17), both sampled at Ts with held outputs, on the continuous "
+        "rotor.  Besides the continuous experiment's metrics: the spectral radius of the "
+        "sampled loop (lifted map from the scheme's own blocks) and how far the observer pole "
+        "1 − ωr·Ts (exact model) is from its spectrum."),
+    parameters=_step_load_parameters(FIG3_SAMPLE_PERIOD),
+    study=step_load_study,
+    measure=step_load_discrete_metrics,
+    figures=figures.step_load_figures,
+    record=_record_step_load,
+    metrics=STEP_LOAD_DISCRETE_METRICS,
     tags=("003", "siso"),
 )
 

@@ -106,6 +106,11 @@ CATALOG: tuple[SchemeEntry, ...] = (
               "as final control element, step load)",
         build=dob_servo.fig3_servo_pd_observer),
     SchemeEntry(
+        name="dob_fig3_siso_pd_observer_discrete", document="003", figure="Figs. 3 and 7 (one joint)",
+        title="The same servomechanism as the paper implements it: discrete P-D controller and "
+              "discrete disturbance observer (numerical integrator), both sampled at 1 ms",
+        build=dob_servo.fig3_servo_pd_observer_discrete),
+    SchemeEntry(
         name="dob_fig3_siso_pd_alone", document="003", figure="Fig. 3 (observer removed)",
         title="The same servomechanism with P-D control alone (the reference of eq. 7)",
         build=dob_servo.fig3_servo_pd_alone),

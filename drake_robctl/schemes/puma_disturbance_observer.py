@@ -1,17 +1,22 @@
 """The Puma driven by a bank of discrete P-D controllers with disturbance observers (document 003, Figs. 7-8).
 
 Gorez & Galardini (1991), Fig. 7: one discrete SISO P-D controller (with a desired-acceleration
-feed-forward) and one simple disturbance observer per joint, all sampled at :math:`T_s`,
-driving the robot, here the Puma 560 (the paper's PUMA 562) whose end effector follows the
-rectangle of :mod:`drake_robctl.planners.rectangle`.  Fig. 8's other two schemes are the
-same bank with the observers removed (:math:`\\omega_r = 0`: P-D alone) and with the exact
-gravity torque of the nominal model as a-priori estimate :math:`\\hat\\tau_d`.
+feed-forward) and one simple disturbance observer per joint, driving the robot, here the
+Puma 560 (the paper's PUMA 562) whose end effector follows the rectangle of
+:mod:`drake_robctl.planners.rectangle`.  The blocks are the paper's: the P-D bank
+(:class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank`, period :math:`T_s`),
+the final control element :math:`\\hat M` (a Drake ``Gain``), the observer bank
+(:class:`~drake_robctl.observers.DiscreteDisturbanceObserver`, its own period :math:`T_o`,
+the paper's Fig. 9 dotted: 2 ms with P-D at 1 ms) and the actuation sum (a Drake ``Adder``).
+Fig. 8's other two schemes are the same bank with the observers removed (:math:`\\omega_r =
+0`: P-D alone) and with the exact gravity torque of the nominal model as a-priori estimate
+:math:`\\hat\\tau_d`.
 
 The robot is **continuous-time** (Corke's model with its viscous joint friction
-:math:`BG^2`, no Coulomb friction) and the bank's torque is held between samples: a digital
+:math:`BG^2`, no Coulomb friction) and the banks' outputs are held between samples: a digital
 controller on a continuous robot, as in the paper.  :func:`simulate_bank` is the one run of
-these schemes: Drake's error-controlled RK3 with steps of at most :math:`T_s`, stopped (and
-reported) when the sampled loop diverges.
+these schemes: Drake's error-controlled RK3 with steps of at most the shortest period, stopped
+(and reported) when the sampled loop diverges.
 """
 
 from __future__ import annotations

@@ -28,14 +28,16 @@ from pydrake.systems.controllers import PidController
 from pydrake.systems.primitives import Adder, Gain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from ..controllers.discrete_pd_bank import DiscretePDBank
+from ..observers.discrete_disturbance_observer import DiscreteDisturbanceObserver
 from ..observers.disturbance_observer import DisturbanceObserver
 from ..planners.rest_to_rest import rest_to_rest_trajectory
 from ..plants.servo import make_servo_plant
 from ..validation import check_finite, check_positive
 from .scheme import Scheme, SchemeAssembly
 
-__all__ = ["FIG3_SETTINGS", "servo_pd_observer_loop", "fig3_servo_pd_observer",
-           "fig3_servo_pd_alone"]
+__all__ = ["FIG3_SETTINGS", "FIG3_SAMPLE_PERIOD", "servo_pd_observer_loop",
+           "fig3_servo_pd_observer", "fig3_servo_pd_observer_discrete", "fig3_servo_pd_alone"]
 
 #: Our settings of the Fig. 3 servo: a rotor of 0.05 kg·m², ωn = 20 rad/s, ζ = 1, observer
 #: ωr = 40 1/s, exact inertia estimate, a 1 rad quintic move from t = 0.1 s lasting 0.5 s,
@@ -43,6 +45,8 @@ __all__ = ["FIG3_SETTINGS", "servo_pd_observer_loop", "fig3_servo_pd_observer",
 FIG3_SETTINGS = MappingProxyType(dict(
     inertia=0.05, omega_n=20.0, zeta=1.0, omega_r=40.0, load_torque=1.0, load_time=1.0,
     move_amplitude=1.0, move_start=0.1, move_duration=0.5, duration=2.5))
+#: Sample period of the discrete Fig. 3 servo (s): the paper's Ts = 1 ms of Figs. 8-9.
+FIG3_SAMPLE_PERIOD = 1e-3
 
 
 def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r: float,
@@ -52,6 +56,7 @@ def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r:
                              load_time: float = 0.0,
                              desired_trajectory: PiecewisePolynomial | None = None,
                              acceleration_feedforward: bool = False, time_step: float = 0.0,
+                             sample_period: float | None = None,
                              log_period: float = 1e-3) -> Scheme:
     """The P-D + disturbance-observer servomechanism of document 003, Fig. 3 (Figs. 1-2 inside).
 
@@ -96,6 +101,14 @@ def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r:
         Add :math:`\\ddot q_d` to :math:`a` (makes the nominal tracking transfer equal to 1).
     time_step : float, optional
         Plant time step; 0 (default) for a continuous plant.
+    sample_period : float, optional
+        If given (> 0), the paper's digital implementation (eqs. 14-17, Fig. 7 for one
+        joint): the P-D controller is a
+        :class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank` and the observer a
+        :class:`~drake_robctl.observers.DiscreteDisturbanceObserver`, both sampled at this
+        period with their outputs held (diagram ``siso_dob_discrete`` / ``siso_pd_discrete``);
+        the desired acceleration enters the bank's own feed-forward input (0 without
+        ``acceleration_feedforward``).  Default: the continuous scheme of Figs. 1-3.
     log_period : float, optional
         Sampling period of the scopes [s], > 0.
 
@@ -130,18 +143,34 @@ def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r:
         raise ValueError("desired_trajectory must be a 1x1 PiecewisePolynomial, got "
                          f"{desired_trajectory.rows()}x{desired_trajectory.cols()}")
 
-    asm = SchemeAssembly("siso_dob" if with_observer else "siso_pd")
+    if sample_period is not None:
+        sample_period = check_positive("sample_period", sample_period)
+    discrete = sample_period is not None
+    asm = SchemeAssembly(("siso_dob" if with_observer else "siso_pd")
+                         + ("_discrete" if discrete else ""))
     # Desired motion [q_d, q̇_d].
     desired = asm.add("trajectory", TrajectorySource(desired_trajectory,
                                                      output_derivative_order=1),
                       name="desired_trajectory")
-    # Main P-D controller: a = ωn² e + 2ζωn ė (acceleration units).
-    controller = asm.add("controller", PidController(kp=[omega_n ** 2], ki=[0.0],
-                                                     kd=[2.0 * zeta * omega_n]),
-                         name="pd_controller")
-    asm.connect(desired.get_output_port(), controller.get_input_port_desired_state())
-    basic_control = controller.get_output_port_control()
-    if acceleration_feedforward:
+    if discrete:
+        # Discrete P-D controller with its acceleration feed-forward input (eqs. 14-15).
+        controller = asm.add("controller", DiscretePDBank(1, omega_n ** 2, 2.0 * zeta * omega_n,
+                                                          sample_period),
+                             name="pd_controller")
+        asm.connect(desired.get_output_port(), controller.get_input_port_desired_state())
+        accel = asm.add("desired_acceleration", TrajectorySource(
+            desired_trajectory.MakeDerivative(2) if acceleration_feedforward
+            else PiecewisePolynomial(np.zeros((1, 1)))))
+        asm.connect(accel.get_output_port(), controller.get_input_port_desired_acceleration())
+        basic_control = controller.get_output_port_commanded_acceleration()
+    else:
+        # Main P-D controller: a = ωn² e + 2ζωn ė (acceleration units).
+        controller = asm.add("controller", PidController(kp=[omega_n ** 2], ki=[0.0],
+                                                         kd=[2.0 * zeta * omega_n]),
+                             name="pd_controller")
+        asm.connect(desired.get_output_port(), controller.get_input_port_desired_state())
+        basic_control = controller.get_output_port_control()
+    if acceleration_feedforward and not discrete:
         accel = asm.add("desired_acceleration",
                         TrajectorySource(desired_trajectory.MakeDerivative(2)))
         accel_sum = asm.add("acceleration_sum", Adder(2, 1))
@@ -158,8 +187,9 @@ def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r:
     asm.connect(state, controller.get_input_port_estimated_state())
 
     if with_observer:
-        observer = asm.add("observer", DisturbanceObserver(inertia_estimate, omega_r),
-                           name="disturbance_observer")
+        observer = asm.add("observer", DiscreteDisturbanceObserver(
+            inertia_estimate, omega_r, sample_period) if discrete
+            else DisturbanceObserver(inertia_estimate, omega_r), name="disturbance_observer")
         asm.connect(basic_control, observer.get_input_port_commanded_acceleration())
         asm.connect(state, observer.get_input_port_estimated_state())
         actuation_sum = asm.add("actuation_sum", Adder(2, 1))
@@ -187,21 +217,29 @@ def servo_pd_observer_loop(inertia: float, omega_n: float, zeta: float, omega_r:
     asm.scope("actuation", actuation, log_period)
     return asm.build(info=dict(inertia_estimate=inertia_estimate, omega_n=omega_n, zeta=zeta,
                                omega_r=omega_r, desired_trajectory=desired_trajectory,
-                               load_torque=float(load_torque), load_time=load_time))
+                               load_torque=float(load_torque), load_time=load_time,
+                               sample_period=sample_period))
 
 
-def _fig3(with_observer: bool) -> Scheme:
+def _fig3(with_observer: bool, sample_period: float | None = None) -> Scheme:
     s = FIG3_SETTINGS
     trajectory = rest_to_rest_trajectory(0.0, s["move_amplitude"], s["move_start"],
                                          s["move_duration"], s["duration"])
     return servo_pd_observer_loop(s["inertia"], s["omega_n"], s["zeta"], s["omega_r"],
                                     with_observer=with_observer, load_torque=s["load_torque"],
-                                    load_time=s["load_time"], desired_trajectory=trajectory)
+                                    load_time=s["load_time"], desired_trajectory=trajectory,
+                                    sample_period=sample_period)
 
 
 def fig3_servo_pd_observer() -> Scheme:
     """:func:`servo_pd_observer_loop` with :data:`FIG3_SETTINGS` (the picture of Figs. 1-3)."""
     return _fig3(True)
+
+
+def fig3_servo_pd_observer_discrete() -> Scheme:
+    """The paper's digital implementation of Fig. 3: P-D and observer sampled at
+    :data:`FIG3_SAMPLE_PERIOD` (1 ms, the paper's Ts of Figs. 8-9)."""
+    return _fig3(True, FIG3_SAMPLE_PERIOD)
 
 
 def fig3_servo_pd_alone() -> Scheme:
