@@ -35,7 +35,7 @@ def _fused_scheme(trajectory, m_hat, period):
     def initialize(context):
         plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
 
-    return asm.build(initialize=initialize, info=dict(period=period, observer_period=period))
+    return asm.build(initialize=initialize, info={"period": period, "observer_period": period})
 
 
 def test_separated_blocks_reproduce_the_fused_controller_on_the_puma_at_1ms():

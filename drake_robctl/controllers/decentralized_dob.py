@@ -21,6 +21,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
+from drake_robctl.controllers.discrete_pd_bank import pd_acceleration
 from drake_robctl.validation import as_vector, check_positive
 
 __all__ = ["DecentralizedDOBController", "DecentralizedDOBController_"]
@@ -237,9 +238,8 @@ def DecentralizedDOBController_(T):
         def _update(self, context, discrete_state):
             n = self._n
             x = self._estimated_state.Eval(context)
-            xd = self._desired_state.Eval(context)
-            a = (self._kp * (xd[:n] - x[:n]) + self._kd * (xd[n:] - x[n:])
-                 + self._desired_acceleration.Eval(context))
+            a = pd_acceleration(self._kp, self._kd, x, self._desired_state.Eval(context),
+                                self._desired_acceleration.Eval(context))
             v = context.get_discrete_state(self._state_index).CopyToVector()[:n]
             estimate = self._observer_gain * (v - x[n:])
             tau = self._inertia_estimate * a + estimate

@@ -15,7 +15,19 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_robctl.validation import as_vector, check_positive
 
-__all__ = ["DiscretePDBank", "DiscretePDBank_"]
+__all__ = ["DiscretePDBank", "DiscretePDBank_", "pd_acceleration"]
+
+
+def pd_acceleration(kp, kd, estimated_state, desired_state, desired_acceleration):
+    """The basic control variable of eq. 15, per joint (any scalar type).
+
+    .. math:: a = K_p (q_d - q) + K_v (\\dot q_d - \\dot q) + \\ddot q_d
+
+    ``estimated_state`` and ``desired_state`` are :math:`[q, \\dot q]` (2n).
+    """
+    n = len(kp)
+    return (kp * (desired_state[:n] - estimated_state[:n])
+            + kd * (desired_state[n:] - estimated_state[n:]) + desired_acceleration)
 
 
 _DOC = """Bank of discrete SISO P-D controllers, one per joint, sampled with period :math:`T_s`.
@@ -125,12 +137,9 @@ def DiscretePDBank_(T):
             return self._commanded_acceleration
 
         def _update(self, context, discrete_state):
-            n = self._n
-            x = self._estimated_state.Eval(context)
-            xd = self._desired_state.Eval(context)
-            a = (self._kp * (xd[:n] - x[:n]) + self._kd * (xd[n:] - x[n:])
-                 + self._desired_acceleration.Eval(context))
-            discrete_state.get_mutable_vector(0).SetFromVector(a)
+            discrete_state.get_mutable_vector(0).SetFromVector(pd_acceleration(
+                self._kp, self._kd, self._estimated_state.Eval(context),
+                self._desired_state.Eval(context), self._desired_acceleration.Eval(context)))
 
     return Impl
 

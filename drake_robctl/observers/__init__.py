@@ -9,7 +9,9 @@
   Newton-Raphson estimate of the Stewart platform pose from its leg lengths (document 002).
 """
 
-from drake_robctl.observers.discrete_disturbance_observer import DiscreteDisturbanceObserver
+from drake_robctl.observers.discrete_disturbance_observer import (
+    DiscreteDisturbanceObserver,
+)
 from drake_robctl.observers.disturbance_observer import DisturbanceObserver
 from drake_robctl.observers.stewart_fk import ForwardKinematicsObserver
 
