@@ -5,9 +5,9 @@ import warnings
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import LeafSystem
 
 from drake_robctl.analysis import sampled_loop as sl
-from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
 from drake_robctl.observers import DiscreteDisturbanceObserver
 from drake_robctl.observers.discrete_disturbance_observer import (
     ObserverStabilityWarning,
@@ -24,11 +24,39 @@ from drake_robctl.schemes.scheme import SchemeAssembly
 from drake_robctl.schemes.servo_disturbance_observer import servo_pd_observer_loop
 
 
+class _FusedReference(LeafSystem):
+    """Eqs. 14-17 written out in one system, one period: the independent reference.
+
+    At t_k: a_k = Kp(q_d − q) + Kv(q̇_d − q̇) + q̈_d, τ_k = M̂ a_k + M̂ Kr (v_k − q̇_k) held,
+    v_{k+1} = v_k + Ts a_k; state [v; τ].
+    """
+
+    def __init__(self, kp, kv, kr, m_hat, period):
+        super().__init__()
+        self.kp, self.kv, self.kr, self.m_hat, self.ts = kp, kv, kr, np.asarray(m_hat), period
+        self.x = self.DeclareVectorInputPort("estimated_state", 12)
+        self.xd = self.DeclareVectorInputPort("desired_state", 12)
+        self.qdd = self.DeclareVectorInputPort("desired_acceleration", 6)
+        self.DeclareDiscreteState(12)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "actuation", 6, lambda c, out: out.SetFromVector(
+                c.get_discrete_state_vector().CopyToVector()[6:]),
+            prerequisites_of_calc={self.xd_ticket()})
+
+    def _update(self, context, state):
+        x, xd = self.x.Eval(context), self.xd.Eval(context)
+        v = context.get_discrete_state_vector().CopyToVector()[:6]
+        a = self.kp * (xd[:6] - x[:6]) + self.kv * (xd[6:] - x[6:]) + self.qdd.Eval(context)
+        tau = self.m_hat * a + self.m_hat * self.kr * (v - x[6:])
+        state.get_mutable_vector().SetFromVector(np.concatenate([v + self.ts * a, tau]))
+
+
 def _fused_scheme(trajectory, m_hat, period):
-    """The fused controller (one LeafSystem, eqs. 14-17) on the same robot: the reference."""
+    """The reference on the same robot, wired by the one joint-loop builder."""
     asm = SchemeAssembly("fused")
     _, _, plant = add_joint_loop(
-        asm, trajectory, DecentralizedDOBController(6, 400.0, 40.0, 1000.0, m_hat, period),
+        asm, trajectory, _FusedReference(400.0, 40.0, 1000.0, m_hat, period),
         make_puma560_plant(0.0), log_period=1e-3, controller_name="fused_bank")
     q0 = trajectory.q[0].copy()
 
@@ -38,7 +66,7 @@ def _fused_scheme(trajectory, m_hat, period):
     return asm.build(initialize=initialize, info={"period": period, "observer_period": period})
 
 
-def test_separated_blocks_reproduce_the_fused_controller_on_the_puma_at_1ms():
+def test_separated_blocks_reproduce_the_fused_recursion_on_the_puma_at_1ms():
     trajectory = puma_rectangle()[1]
     m_hat = start_inertia_estimate(trajectory.q[0])
     fused = simulate_bank(_fused_scheme(trajectory, m_hat, 1e-3), 0.1).logs
@@ -118,20 +146,26 @@ def test_lifted_servo_loop_has_the_closed_form_poles():
         assert sl.spectral_radius(_servo_lifted(kr, 2.1 / kr)) == pytest.approx(1.1, rel=1e-9)
 
 
-def test_lifted_map_equals_the_fused_one_period_matrix_at_a_single_rate():
+def test_lifted_map_at_a_single_rate_is_the_hand_written_one_period_matrix():
+    # On [x; v] (x = [q − q0; q̇]) the recursion of eqs. 14-17 linearized by hand:
+    # τ_k = M̂(−Kp q − Kv q̇) + M̂Kr(v − q̇) held over [t_k, t_k+1), v+ = v + Ts(−Kp q − Kv q̇),
+    # with the robot's exact ZOH model; the lifted map adds only poles at 0 (held copies).
     trajectory = puma_rectangle()[1]
     q0 = trajectory.q[0]
     m_hat = start_inertia_estimate(q0)
-    x0 = np.concatenate([q0, np.zeros(6)])
+    M, eye = np.diag(m_hat), np.eye(6)
     for ts in (1e-3, 1.5e-3):
         scheme = puma_pd_observer_bank_loop(trajectory, omega_r=1000.0, period=ts,
                                             inertia_estimate=m_hat)
-        fused = sl.sampled_loop_matrix(
-            sl.rest_linearization(scheme.plant, q0),
-            DecentralizedDOBController(6, 400.0, 40.0, 1000.0, m_hat, ts),
-            operating_inputs={"estimated_state": x0, "desired_state": x0})
-        assert sl.spectral_radius(sl.lifted_loop_matrix(scheme, q0)) == pytest.approx(
-            sl.spectral_radius(fused), rel=1e-10)
+        Ad, Bd = sl.zero_order_hold(*sl.rest_linearization(scheme.plant, q0), ts)
+        gain_x = np.hstack([-400.0 * M, -(40.0 + 1000.0) * M])
+        a_x = np.hstack([-400.0 * eye, -40.0 * eye])
+        hand = np.block([[Ad + Bd @ gain_x, 1000.0 * Bd @ M], [ts * a_x, eye]])
+        rho = sl.spectral_radius(sl.lifted_loop_matrix(scheme, q0))
+        assert rho == pytest.approx(sl.spectral_radius(hand), rel=1e-10)
+        ev = np.linalg.eigvals(sl.lifted_loop_matrix(scheme, q0))
+        for pole in np.linalg.eigvals(hand):
+            assert np.min(np.abs(ev - pole)) < 1e-8
 
 
 def test_two_rate_lifted_map_is_the_product_of_the_two_one_ms_steps():

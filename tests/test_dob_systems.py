@@ -1,18 +1,22 @@
 """Disturbance-observer systems: servo plant, continuous observer, the Fig. 3 scheme, the
 discrete bank of Fig. 7 and the linear analysis of its sampled loop."""
 
+import warnings
+
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, Linearize, VectorLogSink
+from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 from scipy import signal
 
 from drake_robctl.analysis import dob_sensitivity as ds
 from drake_robctl.analysis import dob_transfer_functions as tf
 from drake_robctl.analysis import sampled_loop as sl
-from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
-from drake_robctl.observers import DisturbanceObserver
+from drake_robctl.controllers.discrete_pd_bank import DiscretePDBank
+from drake_robctl.observers import DiscreteDisturbanceObserver, DisturbanceObserver
+from drake_robctl.observers.discrete_disturbance_observer import (
+    ObserverStabilityWarning,
+)
 from drake_robctl.planners.rest_to_rest import rest_to_rest_trajectory
 from drake_robctl.plants.servo import make_servo_plant
 from drake_robctl.schemes import Scheme, simulate_scheme
@@ -169,129 +173,92 @@ def test_siso_load_response_matches_regulation_transfer_function():
 
 
 # ----------------------------------------------------------------------------------------------
-# Discrete decentralized bank (eqs. 14-17)
+# Discrete P-D bank and discrete observer bank (eqs. 14-17)
 # ----------------------------------------------------------------------------------------------
 
 KP, KD, KR, MHAT, TS = np.array([100.0, 400.0]), np.array([20.0, 40.0]), np.array([1000.0, 143.0]), \
     np.array([0.5, 0.2]), 1e-3
 
 
-def _controller_with_simulator(**kwargs):
-    controller = DecentralizedDOBController(2, KP, KD, KR, MHAT, TS, **kwargs)
-    context = controller.CreateDefaultContext()
-    return controller, context, Simulator(controller, context)
-
-
-def test_discrete_update_equals_hand_recursion_of_eqs_14_17():
-    controller, context, simulator = _controller_with_simulator(torque_estimate=True)
+def test_discrete_blocks_equal_the_hand_recursion_of_eqs_14_17():
+    pd = DiscretePDBank(2, KP, KD, TS)
+    observer = DiscreteDisturbanceObserver(MHAT, KR, TS, num_joints=2)
+    pd_context, obs_context = pd.CreateDefaultContext(), observer.CreateDefaultContext()
+    pd_sim, obs_sim = Simulator(pd, pd_context), Simulator(observer, obs_context)
     rng = np.random.default_rng(3)
-    v = np.zeros(2)
+    v, a_held = np.zeros(2), np.zeros(2)
     for k in range(6):
-        x, xd = rng.normal(size=4), rng.normal(size=4)
-        qdd_d, tau_hat = rng.normal(size=2), rng.normal(size=2)
-        controller.get_input_port_estimated_state().FixValue(context, x)
-        controller.get_input_port_desired_state().FixValue(context, xd)
-        controller.get_input_port_desired_acceleration().FixValue(context, qdd_d)
-        controller.get_input_port_torque_feedforward().FixValue(context, tau_hat)
-        simulator.AdvanceTo((k + 0.5) * TS)  # processes the sample at t_k = k·Ts
-        # Hand recursion.
+        x, xd, qdd_d = rng.normal(size=4), rng.normal(size=4), rng.normal(size=2)
+        pd.get_input_port_estimated_state().FixValue(pd_context, x)
+        pd.get_input_port_desired_state().FixValue(pd_context, xd)
+        pd.get_input_port_desired_acceleration().FixValue(pd_context, qdd_d)
+        # The observer sees what the P-D bank holds before its own update at t_k.
+        observer.get_input_port_commanded_acceleration().FixValue(obs_context, a_held)
+        observer.get_input_port_estimated_state().FixValue(obs_context, x)
+        pd_sim.AdvanceTo((k + 0.5) * TS)  # processes the sample at t_k = k·Ts
+        obs_sim.AdvanceTo((k + 0.5) * TS)
+        # Hand recursion (eqs. 15-17): v_k = v_{k-1} + Ts·a_{k-1}, r_k = v_k − q̇_k.
         a = KP * (xd[:2] - x[:2]) + KD * (xd[2:] - x[2:]) + qdd_d
+        v = v + TS * a_held
         r = v - x[2:]
-        tau = MHAT * (a + KR * r) + tau_hat
-        v = v + TS * a
-        np.testing.assert_allclose(controller.get_output_port_actuation().Eval(context), tau,
+        np.testing.assert_allclose(pd.get_output_port_commanded_acceleration().Eval(pd_context),
+                                   a, rtol=1e-12)
+        np.testing.assert_allclose(observer.get_output_port_observer_velocity().Eval(obs_context),
+                                   v, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(observer.get_output_port_residual().Eval(obs_context), r,
                                    rtol=1e-12)
-        np.testing.assert_allclose(controller.get_output_port_observer_velocity().Eval(context),
-                                   v, rtol=1e-12)
-        np.testing.assert_allclose(controller.get_output_port_disturbance_estimate().Eval(context),
-                                   MHAT * KR * r, rtol=1e-12)
+        np.testing.assert_allclose(
+            observer.get_output_port_disturbance_estimate().Eval(obs_context), MHAT * KR * r,
+            rtol=1e-12)
+        a_held = a
 
 
-def test_discrete_controller_updates_once_per_period_and_holds_between_samples():
-    controller, context, simulator = _controller_with_simulator()
-    assert controller.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == TS
-    x = np.array([0.0, 0.0, 0.0, 0.0])
-    controller.get_input_port_estimated_state().FixValue(context, x)
-    controller.get_input_port_desired_state().FixValue(context, [0.01, 0.02, 0.0, 0.0])
-    controller.get_input_port_desired_acceleration().FixValue(context, [0.0, 0.0])
-    a = KP * np.array([0.01, 0.02])
+def test_pd_bank_updates_once_per_period_and_holds_between_samples():
+    pd = DiscretePDBank(2, KP, KD, TS)
+    context = pd.CreateDefaultContext()
+    simulator = Simulator(pd, context)
+    assert pd.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == TS
+    pd.get_input_port_estimated_state().FixValue(context, np.zeros(4))
+    pd.get_input_port_desired_state().FixValue(context, [0.01, 0.02, 0.0, 0.0])
+    pd.get_input_port_desired_acceleration().FixValue(context, [0.0, 0.0])
     simulator.AdvanceTo(0.5 * TS)  # sample at t = 0
-    v_after_one = controller.get_output_port_observer_velocity().Eval(context).copy()
-    np.testing.assert_allclose(v_after_one, TS * a, rtol=1e-12)
-    tau_held = controller.get_output_port_actuation().Eval(context).copy()
-    # A new measurement between samples does not reach the held torque ...
-    controller.get_input_port_estimated_state().FixValue(context, [0.0, 0.0, 1.0, 1.0])
+    held = pd.get_output_port_commanded_acceleration().Eval(context).copy()
+    np.testing.assert_allclose(held, KP * np.array([0.01, 0.02]), rtol=1e-12)
+    # A new measurement between samples does not reach the held acceleration ...
+    pd.get_input_port_estimated_state().FixValue(context, [0.0, 0.0, 1.0, 1.0])
     simulator.AdvanceTo(0.9 * TS)
-    np.testing.assert_array_equal(controller.get_output_port_actuation().Eval(context), tau_held)
-    # ... and two more periods give exactly two more updates (samples at Ts and 2·Ts).
-    controller.get_input_port_estimated_state().FixValue(context, x)
-    simulator.AdvanceTo(2.5 * TS)
-    np.testing.assert_allclose(controller.get_output_port_observer_velocity().Eval(context),
-                               3 * TS * a, rtol=1e-12)
-    assert not controller.HasDirectFeedthrough(
-        controller.get_input_port_estimated_state().get_index(),
-        controller.get_output_port_actuation().get_index())
+    np.testing.assert_array_equal(pd.get_output_port_commanded_acceleration().Eval(context), held)
+    # ... the next sample does.
+    simulator.AdvanceTo(1.5 * TS)
+    np.testing.assert_allclose(pd.get_output_port_commanded_acceleration().Eval(context),
+                               held - KD, rtol=1e-12)
+    assert not pd.HasDirectFeedthrough(pd.get_input_port_estimated_state().get_index(),
+                                       pd.get_output_port_commanded_acceleration().get_index())
+    assert pd.with_period(2e-3).period == 2e-3
 
 
-def test_discrete_controller_with_zero_observer_gain_is_pd_plus_feedforward():
-    controller = DecentralizedDOBController(2, KP, KD, 0.0, MHAT, TS, torque_estimate=True)
-    assert not controller.has_observer
-    context = controller.CreateDefaultContext()
-    controller.set_observer_velocity(context, [5.0, -5.0])  # must not matter
-    x, xd = np.array([0.1, -0.1, 0.3, 0.2]), np.array([0.2, 0.0, 0.0, 0.1])
-    controller.get_input_port_estimated_state().FixValue(context, x)
-    controller.get_input_port_desired_state().FixValue(context, xd)
-    controller.get_input_port_desired_acceleration().FixValue(context, [1.0, 2.0])
-    controller.get_input_port_torque_feedforward().FixValue(context, [3.0, 4.0])
-    update = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).get_value()
-    a = KP * (xd[:2] - x[:2]) + KD * (xd[2:] - x[2:]) + np.array([1.0, 2.0])
-    # The one state group is z = [v; τ_m; τ̃].
-    np.testing.assert_allclose(update[2:4], MHAT * a + [3.0, 4.0], rtol=1e-12)
-    np.testing.assert_array_equal(update[4:6], [0.0, 0.0])
-
-
-def test_discrete_controller_validates_parameters():
+def test_pd_bank_validates_parameters():
     with pytest.raises(ValueError, match="period"):
-        DecentralizedDOBController(2, KP, KD, KR, MHAT, 0.0)
+        DiscretePDBank(2, KP, KD, 0.0)
     with pytest.raises(ValueError, match="kp"):
-        DecentralizedDOBController(2, [1.0, 2.0, 3.0], KD, KR, MHAT, TS)
-    with pytest.raises(ValueError, match="omega_r"):
-        DecentralizedDOBController(2, KP, KD, -1.0, MHAT, TS)
-    with pytest.raises(ValueError, match="inertia_estimate"):
-        DecentralizedDOBController(2, KP, KD, KR, [0.5, 0.0], TS)
-    with pytest.raises(RuntimeError, match="torque_feedforward"):
-        DecentralizedDOBController(2, KP, KD, KR, MHAT, TS).get_input_port_torque_feedforward()
+        DiscretePDBank(2, [1.0, 2.0, 3.0], KD, TS)
+    with pytest.raises(ValueError, match="kd"):
+        DiscretePDBank(2, KP, [1.0, -1.0], TS)
+    with pytest.raises(ValueError, match="n must"):
+        DiscretePDBank(0, KP, KD, TS)
 
 
-def _sampled_servo_error(omega_r, load_torque, period=1e-3, inertia=0.05, inertia_estimate=0.04):
-    """Discrete bank (n = 1) on the continuous servo plant, regulation at 0 under a step load."""
-    builder = DiagramBuilder()
-    plant = builder.AddSystem(make_servo_plant(inertia))
-    omega_n = 20.0
-    controller = builder.AddSystem(DecentralizedDOBController(
-        1, omega_n ** 2, 2 * omega_n, omega_r, inertia_estimate, period))
-    builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
-    builder.Connect(builder.AddSystem(ConstantVectorSource([0.0, 0.0])).get_output_port(),
-                    controller.get_input_port_desired_state())
-    builder.Connect(builder.AddSystem(ConstantVectorSource([0.0])).get_output_port(),
-                    controller.get_input_port_desired_acceleration())
-    builder.Connect(controller.get_output_port_actuation(), plant.get_actuation_input_port())
-    builder.Connect(builder.AddSystem(ConstantVectorSource([-load_torque])).get_output_port(),
-                    plant.get_applied_generalized_force_input_port())
-    logger = builder.AddSystem(VectorLogSink(2, 1e-2))
-    builder.Connect(plant.get_state_output_port(), logger.get_input_port())
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    simulator.AdvanceTo(1.5)
-    return logger.FindLog(simulator.get_context()).data()[0]
+def _sampled_servo_final_error(with_observer, load_torque=1.0):
+    """Discrete P-D (+ observer) at 1 ms on the continuous servo, regulation at 0 under a load."""
+    scheme = servo_pd_observer_loop(0.05, 20.0, 1.0, 200.0, 0.04, with_observer=with_observer,
+                                    load_torque=load_torque, sample_period=1e-3, log_period=1e-2)
+    return simulate_scheme(scheme, 1.5)["state"][-1, 0]
 
 
 def test_sampled_observer_rejects_load_on_servo_and_pd_alone_does_not():
-    q_dob = _sampled_servo_error(omega_r=200.0, load_torque=1.0)
-    q_pd = _sampled_servo_error(omega_r=0.0, load_torque=1.0)
-    assert abs(q_dob[-1]) < 1e-6
+    assert abs(_sampled_servo_final_error(True)) < 1e-6
     # P-D alone: −τ_L/(M̂ Kp) = −1/(0.04·400) rad.
-    assert q_pd[-1] == pytest.approx(-1.0 / (0.04 * 400.0), rel=1e-3)
+    assert _sampled_servo_final_error(False) == pytest.approx(-1.0 / (0.04 * 400.0), rel=1e-3)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -299,54 +266,52 @@ def test_sampled_observer_rejects_load_on_servo_and_pd_alone_does_not():
 # ----------------------------------------------------------------------------------------------
 
 
-def test_controller_linearization_is_the_recursion_of_eqs_14_17():
-    # Drake's linearization of the controller equals the recursion written out by hand:
-    # v+ = v + Ts·a, τ = M̂(a + Kr(v − q̇)), τ̃ = M̂Kr(v − q̇), a = −Kp q − Kv q̇ (+ constants).
-    controller = DecentralizedDOBController(2, KP, KD, KR, MHAT, TS)
-    lin = sl.controller_linearization(controller)
-    assert lin.time_period() == TS
+def test_block_linearizations_are_the_recursions_of_eqs_14_17():
+    # Drake's linearizations of the blocks equal the recursions written out by hand.
     I, Z = np.eye(2), np.zeros((2, 2))
-    dv = np.hstack([-TS * np.diag(KP), -TS * np.diag(KD)])
-    dtau = np.hstack([-np.diag(MHAT * KP), -np.diag(MHAT * (KD + KR))])
-    dest = np.hstack([Z, -np.diag(MHAT * KR)])
-    np.testing.assert_allclose(lin.B(), np.vstack([dv, dtau, dest]), rtol=1e-14)
-    gain = np.diag(MHAT * KR)
-    np.testing.assert_allclose(lin.A(), np.block([[I, Z, Z], [gain, Z, Z], [gain, Z, Z]]),
-                               rtol=1e-14)
-    np.testing.assert_array_equal(lin.C(), np.hstack([Z, I, Z]))  # actuation: the held τ_m
-    np.testing.assert_array_equal(lin.D(), np.zeros((2, 4)))
+    pd = DiscretePDBank(2, KP, KD, TS)
+    ctx = pd.CreateDefaultContext()
+    for i in range(3):
+        pd.get_input_port(i).FixValue(ctx, np.zeros(pd.get_input_port(i).size()))
+    lin = FirstOrderTaylorApproximation(pd, ctx, pd.get_input_port_estimated_state().get_index(),
+                                        pd.get_output_port_commanded_acceleration().get_index())
+    np.testing.assert_array_equal(lin.A(), Z)
+    np.testing.assert_allclose(lin.B(), np.hstack([-np.diag(KP), -np.diag(KD)]), rtol=1e-14)
+    np.testing.assert_array_equal(lin.C(), I)
+    observer = DiscreteDisturbanceObserver(MHAT, KR, TS, num_joints=2)
+    ctx = observer.CreateDefaultContext()
+    for i in range(2):
+        observer.get_input_port(i).FixValue(ctx, np.zeros(observer.get_input_port(i).size()))
+    out = observer.get_output_port_disturbance_estimate().get_index()
+    by_a = FirstOrderTaylorApproximation(
+        observer, ctx, observer.get_input_port_commanded_acceleration().get_index(), out)
+    by_x = FirstOrderTaylorApproximation(
+        observer, ctx, observer.get_input_port_estimated_state().get_index(), out)
+    # z = [v; r]: v+ = v + Ts·a, r+ = v + Ts·a − q̇; τ̃ = M̂Kr·r (no feedthrough).
+    np.testing.assert_array_equal(by_a.A(), np.block([[I, Z], [I, Z]]))
+    np.testing.assert_allclose(by_a.B(), np.vstack([TS * I, TS * I]), rtol=1e-14)
+    np.testing.assert_allclose(by_x.B(), np.block([[Z, Z], [Z, -I]]), rtol=1e-14)
+    np.testing.assert_allclose(by_x.C(), np.hstack([Z, np.diag(MHAT * KR)]), rtol=1e-14)
+    np.testing.assert_array_equal(by_x.D(), np.zeros((2, 4)))
 
 
-def _servo_bank_loop(omega_r, period, inertia=0.05, inertia_estimate=0.05, omega_n=20.0):
-    plant = make_servo_plant(inertia)
-    controller = DecentralizedDOBController(1, omega_n ** 2, 2.0 * omega_n, omega_r,
-                                            inertia_estimate, period)
-    return sl.sampled_loop_matrix(sl.rest_linearization(plant, [0.0]), controller)
+def _servo_loop(omega_r, period):
+    scheme = servo_pd_observer_loop(0.05, 20.0, 1.0, omega_r, sample_period=period)
+    return sl.lifted_loop_matrix(scheme, [0.0])
 
 
-def test_sampled_servo_loop_separates_observer_pole_one_minus_kr_ts():
-    # With M̂ = M the residual r = v − q̇ obeys r+ = (1 − Kr·Ts) r on its own, and the robot
-    # follows the sampled P-D loop x+ = (Ad + Bd·M·[−Kp, −Kv]) x of a held acceleration:
-    # the loop's poles are those of the two, written here from the plant's exact ZOH model.
-    kp, kv, ts, kr = 400.0, 40.0, 1e-3, 700.0
-    loop = _servo_bank_loop(kr, ts)
-    assert loop.shape == (3, 3)  # [q, q̇, v]: the held torque and the estimate do not act
-    pd = np.array([[1.0 - kp * ts ** 2 / 2, ts - kv * ts ** 2 / 2], [-kp * ts, 1.0 - kv * ts]])
-    expected = np.sort_complex(np.append(np.linalg.eigvals(pd), 1.0 - kr * ts))
-    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(loop)), expected, atol=1e-9)
-    # The paper's limit: the observer pole leaves the unit circle at Kr·Ts = 2.
-    assert sl.spectral_radius(_servo_bank_loop(kr, 1.9 / kr)) < 1.0
-    assert sl.spectral_radius(_servo_bank_loop(kr, 2.1 / kr)) > 1.0
-    limit = sl.max_stable_period(lambda t: sl.spectral_radius(_servo_bank_loop(kr, t)))
+def test_observer_limit_of_the_sampled_servo_is_kr_ts_2():
+    kr = 700.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ObserverStabilityWarning)
+        limit = sl.max_stable_period(lambda t: sl.spectral_radius(_servo_loop(kr, t)))
     assert limit == pytest.approx(2.0 / kr, rel=2e-3)
-    # P-D alone: the model velocity does not act, the loop is [q, q̇].
-    assert _servo_bank_loop(0.0, ts).shape == (2, 2)
 
 
-def test_sampled_loop_rejects_a_plant_and_controller_of_different_sizes():
-    with pytest.raises(ValueError, match="does not match"):
-        sl.sampled_loop_matrix(sl.rest_linearization(make_servo_plant(0.05), [0.0]),
-                               DecentralizedDOBController(2, KP, KD, KR, MHAT, TS))
+def test_lifted_loop_rejects_a_continuous_controller():
+    # The continuous Fig. 3 servo: its observer has continuous state, its P-D feeds through.
+    with pytest.raises(ValueError, match="continuous state"):
+        sl.lifted_loop_matrix(fig3_servo_pd_observer(), [0.0])
 
 
 def test_dob_block_schemes_are_in_the_catalog_and_wired_as_figs_7_8():

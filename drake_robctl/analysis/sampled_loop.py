@@ -1,41 +1,31 @@
-"""The sampled closed loop of a discrete controller on a continuous robot, linearized at rest.
+"""The sampled closed loop of discrete controller blocks on a continuous robot, linearized at rest.
 
-Document 003, Figs. 7-9: the bank of P-D controllers with disturbance observers
-(:class:`~drake_robctl.controllers.decentralized_dob.DecentralizedDOBController`) samples the
-continuous Puma at :math:`T_s` and holds its torque until the next sample.  Whether that loop
-is stable at :math:`T_s` = 2 ms is the question of Fig. 9.
+Document 003, Figs. 7-9: the bank of P-D controllers
+(:class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank`, period :math:`T_s`) and
+the bank of disturbance observers
+(:class:`~drake_robctl.observers.DiscreteDisturbanceObserver`, period :math:`T_o`) sample the
+continuous Puma and hold their outputs until their next sample.  Whether that loop is stable
+at 2 ms (the observers only, as in the paper, or everything) is the question of Fig. 9.
 
 Everything is derived from the systems the simulation runs, so the analysis cannot drift
-away from them:
+away from them (:func:`lifted_loop_matrix`):
 
 * the robot: Drake's ``Linearize`` of the simulated ``MultibodyPlant`` at rest at
   :math:`q_0`, its gravity balanced by the actuation, :math:`\\dot x = A x + B\\tau`,
-  discretized exactly for a torque held over :math:`T_s` (:func:`zero_order_hold`);
-* the controller: Drake's first-order Taylor approximation of the controller system itself
-  (its discrete update), :math:`z_{k+1} = A_c z_k + B_c x_k`, torque output
-  :math:`y = C_c z` (a held state: no feedthrough).
+  discretized exactly for a torque held over each interval (:func:`zero_order_hold`);
+* every discrete block: Drake's first-order Taylor approximation of the block itself (its
+  discrete update and outputs), :math:`z_i^+ = A_i z_i + \\sum_p B_{i,p} u_{i,p}`,
+  :math:`y_i = C_i z_i + \\sum_p D_{i,p} u_{i,p}`;
+* the stateless blocks between them (the final control element :math:`\\hat M`, the
+  actuation Adder, feed-forwards of exogenous signals): their own linearizations' feedthrough;
+* the wiring: the diagram's own ``connection_map``.
 
-The only thing written here is how the two are connected (the controller's timing: the
-inputs are sampled at :math:`t_k`, and the torque computed then, the ``actuation`` output
-after the update, is held over :math:`[t_k, t_{k+1})`):
-
-.. math::
-
-    \\tau_k = C_c z_{k+1} = C_c A_c z_k + C_c B_c x_k, \\qquad
-    \\begin{bmatrix} x_{k+1} \\\\ z_{k+1} \\end{bmatrix} =
-    \\begin{bmatrix} A_d + B_d C_c B_c & B_d C_c A_c \\\\ B_c & A_c \\end{bmatrix}
-    \\begin{bmatrix} x_k \\\\ z_k \\end{bmatrix} .
-
-Controller states that never reach the torque (a held copy of the output, the estimate
-logged for the plots, the model velocity of a joint without observer) are left out of the
-loop: their modes (0, or 1 for an unused integrator) say nothing about the robot.  For the
-bank with observers the loop acts on :math:`[q; \\dot q; v]` (18 states); for P-D alone on
-:math:`[q; \\dot q]` (12).
-
-:func:`lifted_loop_matrix` does the same for a whole scheme of separate discrete blocks, each
-with its own period (the P-D bank at 1 ms and the observers at 2 ms of the paper's Fig. 9):
-it reads the wiring from the diagram, linearizes every block by Drake, and composes their
-simultaneous updates and the plant's held-torque flow over one hyper-period.
+What is written here is only Drake's timing: at an event time the blocks due to update all
+update from the pre-update state, then the plant flows under the held torque until the next
+event.  Over one hyper-period (the least common multiple of the periods) these compose into
+one transition matrix, whose spectral radius is < 1 iff the sampled loop is stable.  For one
+rate this is the usual one-period matrix; at :math:`T_s` = 1 ms the P-D bank with observers
+acts on :math:`[q; \\dot q; a; v; r]` (30 states; the held copies add poles at 0).
 """
 
 from __future__ import annotations
@@ -43,7 +33,7 @@ from __future__ import annotations
 import functools
 import math
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from fractions import Fraction
 
 import numpy as np
@@ -57,8 +47,8 @@ from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
 from ..validation import check_positive
 
-__all__ = ["rest_linearization", "zero_order_hold", "controller_linearization",
-           "sampled_loop_matrix", "lifted_loop_matrix", "spectral_radius", "max_stable_period"]
+__all__ = ["rest_linearization", "zero_order_hold", "lifted_loop_matrix", "spectral_radius",
+           "max_stable_period"]
 
 
 def rest_linearization(plant, q0) -> tuple[np.ndarray, np.ndarray]:
@@ -114,93 +104,6 @@ def zero_order_hold(A, B, period: float) -> tuple[np.ndarray, np.ndarray]:
     n, m = B.shape
     E = scipy.linalg.expm(np.block([[A, B], [np.zeros((m, n + m))]]) * period)
     return E[:n, :n], E[:n, n:]
-
-
-def controller_linearization(controller, *, state_input: str = "estimated_state",
-                             torque_output: str = "actuation",
-                             operating_inputs: Mapping[str, np.ndarray] | None = None):
-    """Drake's first-order Taylor approximation of a discrete controller's update.
-
-    Parameters
-    ----------
-    controller : System
-        A discrete system with one periodic update and its state in one group (as
-        :class:`~drake_robctl.controllers.decentralized_dob.DecentralizedDOBController`),
-        convertible to AutoDiffXd.
-    state_input, torque_output : str
-        Names of its measured-state input and of its (held) torque output.
-    operating_inputs : mapping, optional
-        Values of its inputs at the operating point, by port name; the others are 0.
-
-    Returns
-    -------
-    AffineSystem
-        Discrete (``time_period()`` = the controller's period): ``A()``, ``B()`` (with
-        respect to ``state_input``), ``C()``, ``D()`` of the torque output.
-    """
-    context = controller.CreateDefaultContext()
-    given = dict(operating_inputs or {})
-    for i in range(controller.num_input_ports()):
-        port = controller.get_input_port(i)
-        port.FixValue(context, np.asarray(given.pop(port.get_name(), np.zeros(port.size())),
-                                          dtype=float))
-    if given:
-        raise ValueError(f"operating_inputs names no input of the controller: {sorted(given)}")
-    return FirstOrderTaylorApproximation(
-        controller, context, controller.GetInputPort(state_input).get_index(),
-        controller.GetOutputPort(torque_output).get_index())
-
-
-def sampled_loop_matrix(plant_linearization: tuple[np.ndarray, np.ndarray], controller,
-                        **kwargs) -> np.ndarray:
-    """One-period transition matrix of the sampled loop (see the module docstring).
-
-    Parameters
-    ----------
-    plant_linearization : (A, B)
-        The continuous robot linearized at rest (:func:`rest_linearization`).
-    controller : System
-        The discrete controller the simulation runs (its period is the sample period).
-    **kwargs
-        Passed to :func:`controller_linearization`.
-
-    Returns
-    -------
-    ndarray
-        Acting on :math:`[x; z_{used}]`: the robot's state, then the controller states that
-        reach the torque, in their order.
-
-    Raises
-    ------
-    ValueError
-        If the controller's torque has direct feedthrough from the measured state (it must
-        be held between samples), or the sizes do not match.
-    """
-    ctl = controller_linearization(controller, **kwargs)
-    Ac, Bc, Cc, Dc = ctl.A(), ctl.B(), ctl.C(), ctl.D()
-    if np.any(Dc != 0.0):
-        raise ValueError("the controller's torque output depends directly on the measured "
-                         "state; a sampled-and-held torque is a state of the controller")
-    A, B = plant_linearization
-    if B.shape[1] != Cc.shape[0] or A.shape[0] != Bc.shape[1]:
-        raise ValueError(f"plant linearization {A.shape}/{B.shape} does not match the "
-                         f"controller (torque {Cc.shape[0]}, measured state {Bc.shape[1]})")
-    Ad, Bd = zero_order_hold(A, B, ctl.time_period())
-    reads, held = Cc @ Ac, Cc @ Bc         # torque held over [t_k, t_k+1) from z_k and x_k
-    used = _states_reaching(reads, Ac)
-    top = np.hstack([Ad + Bd @ held, Bd @ reads[:, used]])
-    bottom = np.hstack([Bc[used], Ac[np.ix_(used, used)]])
-    return np.vstack([top, bottom])
-
-
-def _states_reaching(reads: np.ndarray, Ac: np.ndarray) -> np.ndarray:
-    """Indices of the controller states the torque depends on, directly or through others."""
-    used = np.any(reads != 0.0, axis=0)
-    while True:
-        more = used | np.any(Ac[used] != 0.0, axis=0)
-        if np.array_equal(more, used):
-            return np.flatnonzero(used)
-        used = more
 
 
 def spectral_radius(matrix) -> float:
@@ -392,9 +295,8 @@ def lifted_loop_matrix(scheme, q0, *, period_scale: float = 1.0) -> np.ndarray:
 
     with :math:`J_S` the simultaneous update of the blocks in :math:`S` (each from the
     pre-update state, as Drake does) and :math:`F(h)` the exact zero-order-hold flow of the
-    plant under the held torque.  For a single rate this is the one-period matrix of
-    :func:`sampled_loop_matrix`; its spectral radius per hyper-period is < 1 iff the sampled
-    loop is stable.
+    plant under the held torque.  Its spectral radius per hyper-period is < 1 iff the
+    sampled loop is stable.
 
     Parameters
     ----------

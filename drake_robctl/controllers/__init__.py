@@ -30,12 +30,9 @@ Disturbance observers (document 003):
 
 * :class:`DiscretePDBank`: the bank of discrete SISO P-D controllers (eqs. 14-15), a block of
   the Fig. 7 scheme beside the observers
-  (:class:`drake_robctl.observers.DiscreteDisturbanceObserver`);
-* :class:`DecentralizedDOBController`: the same P-D bank fused with its observers in one
-  system at one period, kept as the fast single-rate realization (tested equal).
+  (:class:`drake_robctl.observers.DiscreteDisturbanceObserver`), each with its own period.
 """
 
-from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
 from drake_robctl.controllers.discrete_pd_bank import DiscretePDBank
 from drake_robctl.controllers._model import ModelBasedController, validate_model_plant
 from drake_robctl.controllers.inverse_dynamics import InverseDynamicsController
@@ -72,7 +69,6 @@ __all__ = [
     "uncertainty_eta",
     "RobustCompensation",
     "QuadraticForm",
-    "DecentralizedDOBController",
     "DiscretePDBank",
     "SingularityDampingWarning",
     "WorkspacePDGravityController",

@@ -56,9 +56,13 @@ against the exact rectangle); ``max_error_x/y/z``: max of each component's magni
 ``error_ratio_to_pd``: ``max_cartesian_error`` over that of P-D alone run with the same
 parameters (a second simulation in the same run, omega_r = 0 and no feed-forward; 1 for P-D
 alone itself).  More: errors during the motion only, at the corners and at cruise speed, in
-the start transient; the torque peak; whether the run diverged and when; the spectral radius
-of the sampled closed loop linearized at the start configuration and the largest period for
-which that loop is stable.
+the start transient; the torque peak; whether the run diverged and when (``divergence_time``:
+when some state of the scheme, robot or block, first exceeds 10⁴, checked every 5 ms);
+``sampled_loop_spectral_radius``: the spectral radius of the sampled closed loop linearized at
+the start configuration, per hyper-period (1 ms, or 2 ms with a 2 ms period), from
+:func:`~drake_robctl.analysis.sampled_loop.lifted_loop_matrix`; ``max_stable_period``: the
+largest P-D period ``Ts`` for which that loop is stable, every block resampled with the ratio
+``observer_period / period`` kept.
 """
 
 from __future__ import annotations
