@@ -60,7 +60,6 @@ TITLES: dict[str, str] = {
     "disturbance_observer": "disturbance observer",
     "actuation_sum": "u = M̂v + d̂",
     "acceleration_sum": "v + q̈_d",
-    "pd_observer_bank": "P-D + disturbance observer bank",
     "pd_controller_bank": "P-D controller bank",
     "gravity_feedforward": "gravity feed-forward g(q_d)",
     # document 002
