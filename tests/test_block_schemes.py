@@ -341,3 +341,18 @@ def test_render_diagram_writes_the_block_scheme_and_names_a_bad_suffix(tmp_path)
     assert render_diagram(diagram, tmp_path / "loop.png").read_bytes()[:4] == b"\x89PNG"
     with pytest.raises(ValueError, match=r"\.svg, \.png or \.pdf"):
         render_diagram(diagram, tmp_path / "loop.gif")
+
+
+def test_each_discrete_block_shows_its_own_sample_period():
+    # the paper's two-rate Fig. 7: P-D bank every 1 ms, observer bank every 2 ms (its text:
+    # "for the disturbance observers only"); continuous blocks carry no period
+    from drake_robctl.schemes.puma_disturbance_observer import fig7_puma_two_rate
+
+    scheme = fig7_puma_two_rate()
+    periods = {b.path: b.period for b in scheme_graph(scheme.diagram).blocks}
+    assert periods["pd_controller_bank"] == pytest.approx(1e-3)
+    assert periods["disturbance_observer_bank"] == pytest.approx(2e-3)
+    assert periods["puma560"] == 0.0 and periods["rectangle_trajectory"] == 0.0
+    dot = block_scheme_dot(scheme.diagram)
+    assert "DiscretePDBank · T<SUB>s</SUB> = 1 ms" in dot
+    assert "DiscreteDisturbanceObserver · T<SUB>s</SUB> = 2 ms" in dot

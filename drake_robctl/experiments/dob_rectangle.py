@@ -412,7 +412,8 @@ class _Spec:
         """The catalog schemes of this case: Fig. 7 with observers, Fig. 8's gravity feed-forward
         loop without (P-D alone has no catalog picture of its own)."""
         if self.omega_r > 0.0 and not self.gravity_feedforward:
-            return ("dob_fig7_puma_pd_observer",)
+            two_rate = self.observer_period is not None and self.observer_period != self.period
+            return ("dob_fig7_puma_two_rate" if two_rate else "dob_fig7_puma_pd_observer",)
         return ("dob_fig8_puma_pd_gravity",) if self.gravity_feedforward else ()
 
 

@@ -120,6 +120,11 @@ CATALOG: tuple[SchemeEntry, ...] = (
               "(numerical-integrator models), ωr = 1000 1/s, Ts = 1 ms, on the continuous robot",
         build=dob_puma.fig7_puma_pd_observer),
     SchemeEntry(
+        name="dob_fig7_puma_two_rate", document="003", figure="Fig. 7 at two rates (Fig. 9, dotted)",
+        title="The same bank in the paper's two-rate setting: P-D controllers at Ts = 1 ms, "
+              "disturbance observers at 2 ms (ωr·Ts = 2, the paper's stability limit)",
+        build=dob_puma.fig7_puma_two_rate),
+    SchemeEntry(
         name="dob_fig8_puma_pd_gravity", document="003", figure="Fig. 8 (broken lines)",
         title="Puma rectangle: discrete P-D controllers with exact gravity feed-forward "
               "τ̂_d = g(q_d)",

@@ -284,6 +284,13 @@ def fig7_puma_pd_observer() -> Scheme:
     return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=1000.0, period=1e-3)
 
 
+def fig7_puma_two_rate() -> Scheme:
+    """Fig. 7 in the paper's two-rate setting (Fig. 9, dotted): P-D bank at 1 ms, observers at
+    2 ms, ωr = 1000 1/s."""
+    return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=1000.0, period=1e-3,
+                                        observer_period=2e-3)
+
+
 def fig8_puma_pd_gravity() -> Scheme:
     """Fig. 8 (broken lines) on the default rectangle: P-D + exact gravity feed-forward, Ts = 1 ms."""
     return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=0.0, period=1e-3,

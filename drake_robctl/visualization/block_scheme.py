@@ -105,6 +105,22 @@ def class_name(system: System) -> str:
     return re.sub(r"_?𝓣.*𝓤$", "", type(system).__name__)
 
 
+def _sample_period(system: System) -> float:
+    """The period (s) of the system's one periodic discrete update, 0 if it has none."""
+    if isinstance(system, Diagram):
+        return 0.0
+    attribute = system.GetUniquePeriodicDiscreteUpdateAttribute()
+    return float(attribute.period_sec()) if attribute is not None else 0.0
+
+
+def period_text(period: float) -> str:
+    """``"Ts = 1 ms"``: a sample period as a block scheme writes it."""
+    for unit, scale in (("s", 1.0), ("ms", 1e-3), ("µs", 1e-6)):
+        if period >= scale:
+            return f"T<SUB>s</SUB> = {period / scale:.4g} {unit}"
+    return f"T<SUB>s</SUB> = {period:.3g} s"
+
+
 def _kind(system: System) -> str:
     cls = class_name(system)
     if isinstance(system, Diagram):
@@ -146,6 +162,7 @@ class Block:
     input_names: list[str] = field(default_factory=list)
     output_names: list[str] = field(default_factory=list)
     signal: str = ""  # the label key of a scope's or a terminal's signal
+    period: float = 0.0  # sample period (s) of a discrete-time block, 0 if it has none
 
 
 @dataclass(frozen=True)
@@ -230,7 +247,7 @@ class _Walk:
                 parent=cluster, inputs=inputs, outputs=outputs,
                 input_names=[system.get_input_port(i).get_name() for i in inputs],
                 output_names=[system.get_output_port(i).get_name() for i in outputs],
-                signal=signal)
+                signal=signal, period=_sample_period(system) if kind == "block" else 0.0)
             self.ids[(id(system), "block")] = block.id
         for i in range(diagram.num_output_ports()):
             name = diagram.get_output_port(i).get_name()
@@ -331,7 +348,8 @@ def _q(text: str) -> str:
 
 
 def _tooltip(block: Block) -> str:
-    return f"{block.title} — {block.cls} ‘{block.path.rsplit('/', 1)[-1]}’"
+    rate = f", sampled every {block.period:.6g} s" if block.period > 0.0 else ""
+    return f"{block.title} — {block.cls} ‘{block.path.rsplit('/', 1)[-1]}’{rate}"
 
 
 def _ports_table(side: str, names: list[str], indices: list[int], signals) -> str:
@@ -345,7 +363,8 @@ def _ports_table(side: str, names: list[str], indices: list[int], signals) -> st
 
 def _block_label(block: Block, signals) -> str:
     title = _title_markup(block.title)
-    cls = f'<BR/><FONT POINT-SIZE="8" COLOR="#777777">{html.escape(block.cls)}</FONT>'
+    rate = f" · {period_text(block.period)}" if block.period > 0.0 else ""
+    cls = f'<BR/><FONT POINT-SIZE="8" COLOR="#777777">{html.escape(block.cls)}{rate}</FONT>'
     cells = []
     if len(block.inputs) > 1:
         cells.append(f"<TD>{_ports_table('i', block.input_names, block.inputs, signals)}</TD>")
