@@ -144,6 +144,14 @@ RECTANGLE_METRICS = (
     "max_stable_period",
 )
 
+#: Units of the rectangle metrics (the Cartesian errors are in metres, as the analysis returns them).
+RECTANGLE_METRIC_UNITS = {
+    **{name: "m" for name in RECTANGLE_METRICS if "error" in name and name != "error_ratio_to_pd"},
+    "max_torque": "N·m",
+    "divergence_time": "s",
+    "max_stable_period": "s",
+}
+
 _TASK = RectangleTask()
 #: Full length of the default run (s): holds plus four sides.
 DEFAULT_DURATION = round(_TASK.duration, 9)
@@ -482,6 +490,7 @@ for _spec in _SPECS:
         figures=_figures,
         record=_record,
         metrics=RECTANGLE_METRICS,
+        metric_units=RECTANGLE_METRIC_UNITS,
         schemes=_spec.schemes,
         tags=("003", "puma", "rectangle"),
     )

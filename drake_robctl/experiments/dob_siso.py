@@ -214,6 +214,12 @@ STEP_LOAD_METRICS = (
     "load_rejection_ratio",
 )
 
+#: Units of the step-load metrics (errors in rad, the estimate in N·m).
+STEP_LOAD_METRIC_UNITS = {
+    **{name: "rad" for name in STEP_LOAD_METRICS if "error" in name or "difference" in name},
+    "disturbance_estimate_final": "N·m",
+}
+
 _STEP_LOAD_PARAMETERS = (
     Parameter("duration", FIG3_SETTINGS["duration"], "s", "simulated time (must exceed load_time)",
               low=1e-3, high=MAX_SIMULATED_TIME),
@@ -399,6 +405,7 @@ define_experiment(
     figures=figures.step_load_figures,
     record=_record_step_load,
     metrics=STEP_LOAD_METRICS,
+    metric_units=STEP_LOAD_METRIC_UNITS,
     schemes=("dob_fig3_siso_pd_observer", "dob_fig3_siso_pd_alone"),
     tags=("003", "siso"),
 )
@@ -422,6 +429,7 @@ define_experiment(
     figures=figures.step_load_figures,
     record=_record_step_load,
     metrics=STEP_LOAD_DISCRETE_METRICS,
+    metric_units=STEP_LOAD_METRIC_UNITS,
     schemes=("dob_fig3_siso_pd_observer_discrete",),
     tags=("003", "siso"),
 )
