@@ -145,6 +145,7 @@ class _SimulationBar:
                          leave=False, file=sys.stderr, dynamic_ncols=True,
                          bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.4g} of "
                                     "{total:.4g} s simulated [{elapsed}<{remaining}]")
+        self._shown = False  # drawn by the redraw thread (tqdm's own close does not know it)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._redraw, name="robctl-progress", daemon=True)
         self._thread.start()
@@ -153,6 +154,7 @@ class _SimulationBar:
         while not self._stop.wait(self.REFRESH):
             if _time.monotonic() - self._start >= self._after:
                 self._bar.refresh()
+                self._shown = True
 
     def update(self, t: float) -> None:
         self._bar.update(t - self._bar.n)
@@ -160,7 +162,13 @@ class _SimulationBar:
     def close(self) -> None:
         self._stop.set()
         self._thread.join()
-        self._bar.close()
+        bar = self._bar
+        drawn_by_tqdm = bar.last_print_t >= bar.start_t + bar.delay
+        bar.close()
+        if self._shown and not drawn_by_tqdm:
+            # tqdm clears only a bar it drew itself: end the line the redraws left, so that what
+            # follows (a message, an error line) starts on a line of its own
+            sys.stderr.write("\n")
 
 
 def _progress_bar(duration: float) -> _SimulationBar | None:

@@ -346,3 +346,15 @@ def test_nan_jacobian_is_a_value_error_naming_j():
     J_inv, sigma_min, damping = damped_least_squares_inverse(2.0 * np.eye(6))
     np.testing.assert_allclose(J_inv, 0.5 * np.eye(6))
     assert sigma_min == 2.0 and damping == 0.0
+
+
+def test_a_bar_drawn_only_by_the_redraw_thread_ends_its_line_on_close(capsys):
+    # no update after the delay: tqdm never drew it and would not clear it on close, so the
+    # next message (an error line) would be glued to the bar
+    from drake_robctl.simulation import _SimulationBar
+
+    bar = _SimulationBar(1.0, after=0.1)
+    time.sleep(0.5 + _SimulationBar.REFRESH)
+    bar.close()
+    err = capsys.readouterr().err
+    assert "simulating" in err and err.endswith("\n")
