@@ -82,10 +82,10 @@ def tracking_metrics(t, q_desired, q, actuation, *, threshold: float = 1e-3) -> 
     Returns
     -------
     dict
-        ``final_error_norm`` ‖q̃(T)‖₂ (rad); ``max_error`` max over time and joints of |q̃|
+        ``final_error_norm`` ‖q̃(T)‖₂ (rad); ``max_error`` max over time and joints of ``|q̃|``
         (rad); ``settling_time`` (s, :func:`settling_time`, measured from t = 0, NaN if not
         settled); ``steady_state_error_j1`` .. ``_j6`` q̃_j(T) (rad, signed); ``max_torque``
-        max |u| (N·m); ``torque_total_variation`` (N·m/s, :func:`torque_total_variation`).
+        max ``|u|`` (N·m); ``torque_total_variation`` (N·m/s, :func:`torque_total_variation`).
     """
     error = np.asarray(q_desired) - np.asarray(q)
     metrics = {

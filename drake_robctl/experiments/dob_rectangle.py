@@ -7,7 +7,7 @@ feed-forward and P-D with disturbance observers (ωr = 1000 s⁻¹ or 143 s⁻¹
 and the text reports ±20 % inertia-estimate errors and a load of up to 10 kg.
 
 Setting (our choices where the paper gives nothing; all are parameters)
-----------------------------------------------------------------------
+-----------------------------------------------------------------------
 * **Robot**: the Puma 560 ``MultibodyPlant`` (Corke's model, with its viscous joint friction
   :math:`BG^2`, no Coulomb friction), **continuous-time**, integrated by Drake's
   error-controlled RK3 with steps of at most the controller period.  The controller is the
@@ -18,7 +18,7 @@ Setting (our choices where the paper gives nothing; all are parameters)
   front of the robot, centred at (0.55, 0, −0.2) m in the base frame (shoulder height is
   z = 0), tool pointing along +x (the orientation of the named pose ``qn``), cruise speed
   0.25 m/s with 0.2 s constant accelerations / decelerations at the corners (1.25 m/s²), on
-  the "run" IK branch (right arm, elbow up, no wrist flip; manipulability ≥ 0.083, |q5| ≥ 0.99
+  the "run" IK branch (right arm, elbow up, no wrist flip; manipulability ≥ 0.083, ``|q5|`` ≥ 0.99
   rad, joint rates ≤ 0.55 rad/s along the path); 0.5 s at rest on the first corner before
   the motion and 0.5 s after: 5.8 s in all (the paper's plots span 8 s; the rectangle's size and speed are not given).
 * **Gains**: :math:`K_p = \\omega_n^2`, :math:`K_v = 2\\zeta\\omega_n` on every joint with

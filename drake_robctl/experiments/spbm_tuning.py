@@ -34,7 +34,7 @@ def tune_fixed_gains(omegas=(2.0, 4.0, 6.0, 8.0, 10.0), zetas=(0.5, 0.7, 1.0, 1.
     .. math:: K_p = \hat m\,\omega_n^2, \qquad K_d = 2\zeta\omega_n \hat m;
 
     the unloaded vertical up-and-down motion is simulated with each, and the pair with the
-    least ``criterion`` (max |z error| by default) is kept.  The grid stops at the reference
+    least ``criterion`` (max ``|z error|`` by default) is kept.  The grid stops at the reference
     model's :math:`\omega = 10` rad/s (eq. 79), the closed-loop behaviour the paper asks for:
     with ideal sensing and no actuator limits in the model the unloaded error (the sag under
     the platform's own weight — eq. 40 has no gravity term) keeps falling as :math:`K_p`

@@ -443,7 +443,7 @@ def to_joint_trajectory(cart: CartesianTrajectory, *, q_start=None, config: str 
     min_inverse_condition : float
         Conditioning threshold for the Jacobian (> 0).
     max_joint_step : float
-        Largest allowed |Δq| of any joint between consecutive samples (rad, > 0); a bigger
+        Largest allowed ``|Δq|`` of any joint between consecutive samples (rad, > 0); a bigger
         jump means the branch was lost (e.g. through a wrist singularity).
     wrist_singular_tol : float
         :math:`|\sin q_5|` at or below which the wrist is treated as singular (> 0); passed

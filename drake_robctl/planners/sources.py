@@ -43,8 +43,10 @@ class JointTrajectorySource(Diagram):
     traj : JointTrajectory
         The trajectory; its interpolant (exact for analytic planners) is evaluated.
 
-    Output ports
-    ------------
+    Notes
+    -----
+    Output ports:
+
     desired_state : 2n vector
         :math:`[q_d; \dot q_d]`.
     desired_acceleration : n vector
@@ -115,8 +117,10 @@ class CartesianTrajectorySource(LeafSystem):
         :mod:`~drake_robctl.planners.cartesian`) is called once per context time, the
         result is cached and shared by the three ports.
 
-    Output ports
-    ------------
+    Notes
+    -----
+    Output ports:
+
     desired_pose : AbstractValue[RigidTransform]
         Pose of the end-effector frame in the base frame.
     desired_spatial_velocity : 6 vector

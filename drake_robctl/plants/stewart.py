@@ -21,7 +21,7 @@ acts along :math:`+z_B`, towards the payload, as in the paper (base overhead; "u
 z).  The platform body frame is {P} of the paper (origin at the platform centroid).
 
 Masses and inertias (not in the paper; chosen as plausible for hardware of this size)
------------------------------------------------------------------------------------
+-------------------------------------------------------------------------------------
 * payload platform assembly (aluminium plate ~0.6 m across, the JR3 force/torque sensor and
   the end-effector base): 8.0 kg, a solid disk of radius 0.30 m, 25 mm thick;
 * each leg: cylinder 1.5 kg (solid cylinder r = 35 mm, 0.30 m long from the universal

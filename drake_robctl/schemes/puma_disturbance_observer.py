@@ -192,7 +192,7 @@ def simulate_bank(scheme: Scheme, duration: float, *, accuracy: float = 1e-8) ->
     Drake's RK3 at the target ``accuracy`` with steps of at most the bank's period.  An
     unstable sampled loop grows by a factor ~|pole| per period, and an error-controlled
     integrator then crawls: the state is checked every 5 ms against a bound far above any
-    sane state (|q̇| ~ 10 rad/s, |τ| ~ 10² N·m), which stops it while the steps are still
+    sane state (``|q̇|`` ~ 10 rad/s, ``|τ|`` ~ 10² N·m), which stops it while the steps are still
     cheap; the logs up to that point are returned.
 
     Raises

@@ -46,7 +46,7 @@ r"""(Kp, Kd) [N/m, N·s/m] chosen by the tuning procedure
 :math:`K_p = \hat m\,\omega_n^2`, :math:`K_d = 2\zeta\omega_n\hat m` with
 :math:`\omega_n = 10` rad/s, :math:`\zeta = 0.7` on the nominal leg inertia :math:`\hat m`
 (:func:`~drake_robctl.analysis.stewart_gains.nominal_leg_mass`), rounded to 0.1; the
-adaptive controller starts from them.  Measured max |z error| on the unloaded vertical
+adaptive controller starts from them.  Measured max ``|z error|`` on the unloaded vertical
 path: 0.253 in (the sag under the platform's own weight); 0.394 in at 8 rad/s, 5.53 in at
 2 rad/s; the damping changes it by < 0.1 %."""
 
