@@ -156,7 +156,7 @@ def systems() -> list[tuple[str, type, str]]:
     for name in public_modules():
         module = importlib.import_module(name)
         for attr, value in vars(module).items():
-            if attr.startswith("_") or not inspect.isclass(value):
+            if attr.startswith("_") or "𝓣" in attr or not inspect.isclass(value):
                 continue
             if value.__module__ != name:
                 continue
@@ -196,7 +196,8 @@ def api_pages() -> dict[str, list[str]]:
     """Page name -> the modules on it: one page per subpackage (with all its modules) and one
     per top-level module, so that the site has a few dozen pages, not one per module."""
     pages: dict[str, list[str]] = {}
-    for name in sorted(public_modules() + list(PRIVATE_DOCUMENTED)):
+    # the package first, then its public modules, then the private ones it re-exports from
+    for name in sorted(public_modules()) + list(PRIVATE_DOCUMENTED):
         parts = name.split(".")
         page = ".".join(parts[:2])
         pages.setdefault(page, []).append(name)
