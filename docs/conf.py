@@ -39,6 +39,7 @@ extensions = [
     "pydrake_system",
     "robctl_pages",
     "template_systems",
+    "robctl_xref",
 ]
 
 html_static_path = ["_static"]
@@ -57,6 +58,8 @@ autodoc_default_options = {
 autodoc_typehints = "none"  # numpydoc's Parameters sections say the types
 autodoc_mock_imports: list[str] = []
 numpydoc_show_class_members = False
+# an Attributes section as attribute entries, so that :attr: references reach them
+numpydoc_attributes_as_param_list = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 numpydoc_validation_checks: set[str] = set()

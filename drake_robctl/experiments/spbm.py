@@ -22,14 +22,13 @@ eqs. (76)-(77) started from them (``*-adaptive``),
 :math:`Q = 2 I_{12}` (computed, eq. 80).
 
 * **Study case 1, vertical motion** (``spbm-vertical-*``, Table 1, Figs. 6-13): z from
-  19.7 in up to 14.5 in at 0.4 in/s and back (:class:`~drake_robctl.planners.stewart_paths.
-  VerticalPath`); a 15 lb block on a string leaves the table when the platform passes
+  19.7 in up to 14.5 in at 0.4 in/s and back (:class:`VerticalPath`);
+  a 15 lb block on a string leaves the table when the platform passes
   z = 17 in going up and is set down there going down
   (:class:`~drake_robctl.plants.stewart.StringPayload`).
 * **Study case 2, circle** (``spbm-circle-*``, Table 2, Figs. 14-19): R = 3 in at
   ω = 0.350 rad/s (:class:`~drake_robctl.planners.stewart_paths.CirclePath`); the block's
-  supports are removed 10 s after the start (:class:`~drake_robctl.plants.stewart.
-  TimedPayload`).
+  supports are removed 10 s after the start (:class:`TimedPayload`).
 
 The errors are those of the tables: max and mean of :math:`|e|`, e = desired − actual, with
 the actual pose the forward-kinematics estimate from the LDT lengths (what the paper
@@ -304,8 +303,8 @@ def study_case(kind: str, controller: str, params: dict) -> SPBMCase:
 
 # ---------------------------------------------------------------------------- measure
 def measure_case(result: SPBMCase, params: dict) -> dict:
-    """Every metric of a study case (:func:`~drake_robctl.analysis.stewart_tables.
-    case_metrics`) and, if adaptive, the rates ``alpha1``, ``alpha2``."""
+    """Every metric of a study case (:func:`case_metrics`) and, if adaptive,
+    the rates ``alpha1``, ``alpha2``."""
     metrics = case_metrics(result.signals, result.path, result.kind, result.scheme.info["kp0"])
     if result.alphas is not None:
         metrics["alpha1"], metrics["alpha2"] = result.alphas

@@ -31,7 +31,7 @@
   take :math:`t_1 = \\omega t_q^2/\\pi` with :math:`t_q` = 10 s, so that the circle is a
   quarter done when the payload arrives at ~10 s, as the text reports (t1 ≈ 11.1 s).
 
-Each path evaluates analytically (:meth:`evaluate`), samples to arrays with the leg
+Each path evaluates analytically (``evaluate(t)``), samples to arrays with the leg
 lengths, rates and accelerations from the inverse kinematics (:func:`sample_path`), and
 becomes a Drake ``TrajectorySource`` over a ``PiecewisePolynomial`` (:func:`make_pose_source`,
 :func:`make_leg_source`).
