@@ -92,7 +92,8 @@ def test_every_builder_is_listed_with_the_figure_it_mirrors(site):
     # each builder links to its API entry
     links = re.findall(r'href="api/drake_robctl\.schemes\.html#(drake_robctl\.schemes\.[\w.]+)"',
                        page)
-    assert len(set(links)) >= len({e.build for e in CATALOG if e.build.__name__ != "<lambda>"})
+    named = {e.build for e in CATALOG if getattr(e.build, "__name__", "") not in ("", "<lambda>")}
+    assert len(set(links)) >= len(named)
 
 
 def test_every_notebook_is_rendered(site):

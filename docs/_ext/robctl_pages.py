@@ -14,6 +14,7 @@ documentation; a scheme whose picture is missing is a build warning (an error un
 from __future__ import annotations
 
 import ast
+import functools
 import importlib
 import inspect
 import json
@@ -54,9 +55,16 @@ def builder_call(entry, catalog_module) -> tuple[str, str | None]:
     """``(call, target)``: the catalog's build call as source text and the dotted name of the
     function it calls (None if that cannot be told)."""
     build = entry.build
-    if getattr(build, "__name__", "") != "<lambda>":
+    if isinstance(build, functools.partial):
+        target = f"{build.func.__module__}.{build.func.__qualname__}"
+        arguments = [repr(a) for a in build.args] + [f"{k}={v!r}"
+                                                    for k, v in build.keywords.items()]
+        return f"{target}({', '.join(arguments)})", target
+    if getattr(build, "__name__", "<lambda>") != "<lambda>":
         target = f"{build.__module__}.{build.__qualname__}"
         return f"{target}()", target
+    if not hasattr(build, "__code__"):
+        return "", None
     # A lambda: find it in the catalog's source by its line and unparse its body.
     source = inspect.getsource(catalog_module)
     line = build.__code__.co_firstlineno
@@ -107,7 +115,7 @@ def write_scheme_pages(out: Path) -> None:
             schemes.append(f"{entry.title}\n")
             if target:
                 schemes.append(f"Builder: :func:`{target}`\n")
-            if call:
+            if call and call != f"{target}()":  # the call with the document's settings
                 schemes.append(".. code-block:: python\n\n" + textwrap.indent(call, "    ")
                                + "\n")
             schemes.append(f"Picture: :ref:`gallery-{entry.name}`\n")
