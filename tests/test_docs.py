@@ -56,18 +56,21 @@ def _port_rows(page: str, system: str) -> tuple[list[str], list[str]]:
 
 
 def test_a_system_page_shows_the_ports_the_live_system_declares(site):
-    from drake_robctl.controllers.decentralized_dob import DecentralizedDOBController
+    from drake_robctl.observers.disturbance_observer import DisturbanceObserver
 
-    system = DecentralizedDOBController(2, 100.0, 20.0, 50.0, 1.0, 1e-3, torque_estimate=True)
+    system = DisturbanceObserver(0.5, 40.0, num_joints=2)
     declared_in = [system.get_input_port(i).get_name() for i in range(system.num_input_ports())]
     declared_out = [system.get_output_port(i).get_name()
                     for i in range(system.num_output_ports())]
-    page = _page(site, "generated/api/drake_robctl.controllers.html")
-    inputs, outputs = _port_rows(page, "DecentralizedDOBController")
+    page = _page(site, "generated/api/drake_robctl.observers.html")
+    inputs, outputs = _port_rows(page, "DisturbanceObserver")
     assert sorted(inputs) == sorted(declared_in)
     assert sorted(outputs) == sorted(declared_out)
-    # its law is on the page too (eq. 14-17), and no "alias of" stands in for the docstring
-    assert r"v_{k+1} = v_k + T_s\,a_k" in html.unescape(page)
+    # its law is on the page too (the docstring's first displayed equation), and no
+    # "alias of" stands in for the docstring of the templated system
+    doc = DisturbanceObserver.__doc__
+    law = doc[doc.index(".. math::") + len(".. math::"):].strip().splitlines()[0].strip()
+    assert law and law in html.unescape(page)
     assert "alias of" not in page
 
 
