@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
-from drake_robctl.analysis.stewart_gains import nominal_leg_mass
+from drake_robctl.analysis.stewart_gains import nominal_leg_mass, static_sag_in
 from drake_robctl.experiments import spbm
 from drake_robctl.experiments.registry import ClaimResult, claims
 from drake_robctl.experiments.runner import run_experiment
@@ -21,7 +21,8 @@ from drake_robctl.schemes.catalog import SCHEMES
 
 # Short study cases.  Circle: the payload step moved to 0.5 s, 2 s of motion.  Vertical: the
 # block is lifted at z = 19.5 in instead of 17 in, so that the string goes taut ~2 s after
-# the start of the upward motion (the platform starts sagging ~0.22 in below z0 = 19.7 in).
+# the start of the upward motion (the platform, switched on at rest at z0 = 19.7 in, first
+# sags ~0.25 in under its weight).
 CIRCLE = {"duration": 2.0, "load_time": 0.5}
 VERTICAL = {"duration": 3.5, "lift_height_in": 19.5}
 CASE_OVERRIDES = {"spbm-circle-fixed": CIRCLE, "spbm-circle-adaptive": CIRCLE,
@@ -63,14 +64,20 @@ def test_every_case_writes_the_table_metrics_finite_in_inches(runs):
         assert saved["max_error_z_in"] == pytest.approx(run.metrics["max_error_z_in"])
 
 
-def test_both_controllers_start_with_the_same_sag_without_gravity_compensation(runs):
-    """Eq. (40) has no gravity term: both controllers start sagging (z grows downwards),
-    by the same amount since they start from the same PD equilibrium."""
+def test_switched_on_at_the_start_pose_the_platform_sags_to_the_pd_rest_pose(runs):
+    """start=desired: both runs start at rest at z0 (zero error).  Eq. (40) has no gravity
+    term, so the fixed gains then sag to their static rest pose (computed independently by
+    :func:`static_sag_in` at the desired pose of that time); the adaptive gains, growing
+    with the error, sag less."""
     sf, sa = _signals(runs["spbm-vertical-fixed"]), _signals(runs["spbm-vertical-adaptive"])
-    ez_f = (sf["desired_pose"][0, 2] - sf["estimated_pose"][0, 2]) / INCH
-    ez_a = (sa["desired_pose"][0, 2] - sa["estimated_pose"][0, 2]) / INCH
-    assert -0.4 < ez_f < -0.1
-    assert ez_a == pytest.approx(ez_f, abs=1e-9)
+    ez_f = (sf["desired_pose"][:, 2] - sf["estimated_pose"][:, 2]) / INCH
+    ez_a = (sa["desired_pose"][:, 2] - sa["estimated_pose"][:, 2]) / INCH
+    assert ez_f[0] == pytest.approx(0.0, abs=1e-9) and ez_a[0] == pytest.approx(0.0, abs=1e-9)
+    k = int(np.searchsorted(sf["t"], 1.0))                     # transient (ζ = 0.7) is over
+    static = static_sag_in(runs["spbm-vertical-fixed"].params["kp"], sf["desired_pose"][k])
+    assert -0.4 < static < -0.1
+    assert ez_f[k] == pytest.approx(static, abs=0.01)
+    assert static < ez_a[k] < 0.0
 
 
 def test_string_goes_taut_when_the_platform_passes_the_lift_height(runs):
@@ -150,6 +157,9 @@ def test_tables_experiment_shows_paper_beside_measured_and_reuses_runs(runs, out
     doc = json.loads((r.out_dir / "tables.json").read_text())
     t1 = doc["tables"]["Table 1"]["z max [in]"]
     assert (t1["paper_fixed"], t1["paper_adaptive"]) == (0.4990, 0.1880)
+    assert t1["ratio_fixed"] == pytest.approx(t1["measured_fixed"] / 0.4990)
+    assert r.metrics["vertical_adaptive_max_error_z_ratio"] == pytest.approx(
+        t1["measured_adaptive"] / 0.1880)
     t2 = doc["tables"]["Table 2"]["x max [in]"]
     assert (t2["paper_fixed"], t2["paper_adaptive"]) == (0.4370, 0.2930)
     # nothing with duration 1 s and the default lift height / load time exists: all four ran
@@ -197,16 +207,34 @@ def _claim(cid):
     return next(c for c in SPBM_CLAIMS if c.id == cid)
 
 
-def test_vertical_claim_uses_the_half_of_fixed_criterion():
+def test_vertical_claim_fails_both_ways_on_the_ratio():
+    """Holds for adaptive/fixed in [0.19, 0.5] (Table 1: 0.38); fails above (not beaten by
+    half) and below (beaten far more than Table 1 says), and on a missing run."""
     c = _claim("spbm-vertical-adaptive-beats-fixed")
     base = {"max_error_z_loaded_in": 0.3, "avg_error_z_loaded_in": 0.2,
             "time_of_max_error_z_s": 0.0}
     m = lambda f, a: {"spbm-vertical-fixed": dict(base, max_error_z_in=f),  # noqa: E731
                       "spbm-vertical-adaptive": dict(base, max_error_z_in=a)}
     assert c.evaluate(m(0.499, 0.188)).holds
-    assert not c.evaluate(m(0.408, 0.215)).holds              # 0.53 > 0.5
+    too_weak, too_strong = c.evaluate(m(0.408, 0.215)), c.evaluate(m(0.408, 0.033))
+    assert not too_weak.holds and "above 0.5" in too_weak.measured
+    assert not too_strong.holds and "below 0.19" in too_strong.measured
     assert not c.evaluate(m(0.408, None)).holds
-    assert "0.215" in c.evaluate(m(0.408, 0.215)).measured
+    assert "0.215" in too_weak.measured
+
+
+def test_off_track_claim_judges_table2_range_and_twice_the_adaptive():
+    """Fixed radial deviation in 0.28-0.56 in (Table 2's bound √(0.437² + 0.349²)) and ≥ 2×
+    the adaptive one; each way of failing is said."""
+    c = _claim("spbm-circle-fixed-off-track")
+    assert spbm.TABLE2_FIXED_RADIAL_BOUND == pytest.approx(0.5593, abs=1e-4)
+    m = lambda f, a: {"spbm-circle-fixed": {"max_radial_error_loaded_in": f},
+                      "spbm-circle-adaptive": {"max_radial_error_loaded_in": a}}
+    assert c.evaluate(m(0.45, 0.2)).holds
+    assert "above" in c.evaluate(m(1.5, 0.2)).measured and not c.evaluate(m(1.5, 0.2)).holds
+    assert "below" in c.evaluate(m(0.2, 0.05)).measured and not c.evaluate(m(0.2, 0.05)).holds
+    assert "< 2×" in c.evaluate(m(0.45, 0.3)).measured and not c.evaluate(m(0.45, 0.3)).holds
+    assert not c.evaluate(m(None, 0.2)).holds
 
 
 def test_table_pair_claims_judge_adaptive_below_fixed():

@@ -6,17 +6,19 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_robctl.analysis.stewart_gains import leg_pd_gains, nominal_leg_mass
+from drake_robctl.analysis.stewart_gains import (eq78_readings, leg_pd_gains, nominal_leg_mass,
+                                                 static_sag_in)
 from drake_robctl.analysis.stewart_tables import spbm_metrics
 from drake_robctl.controllers.mrac_design import (mrac_weights, mrac_weights_closed_form,
                                                reference_model_matrix)
 from drake_robctl.controllers.mrac import MRACLegController, adaptation_rates
 from drake_robctl.controllers.stewart_pd import LegPDController
 from drake_robctl.experiments.spbm_tuning import tune_fixed_gains
-from drake_robctl.kinematics.stewart import INCH, inverse_kinematics, pose_from_inches
+from drake_robctl.kinematics.stewart import (INCH, inverse_kinematics, leg_vectors,
+                                             pose_from_inches)
 from drake_robctl.observers.stewart_fk import ForwardKinematicsObserver
 from drake_robctl.planners.stewart_paths import HoldPath, VerticalPath
-from drake_robctl.plants.stewart import (StewartPlantParameters, StewartPlatform,
+from drake_robctl.plants.stewart import (PAYLOAD_MASS, StewartPlantParameters, StewartPlatform,
                                          add_stewart_platform)
 from drake_robctl.schemes.stewart import (FIXED_GAINS, PayloadStep, simulate_spbm,
                                           spbm_joint_space_loop, spbm_signals)
@@ -322,3 +324,25 @@ def test_fixed_gain_tuning_picks_least_unloaded_error_and_default_gains_follow()
     assert leg_pd_gains(m_hat, 10.0, 0.7) == pytest.approx((m_hat * 100.0, m_hat * 14.0))
     assert FIXED_GAINS[0] == pytest.approx(m_hat * 10.0**2, abs=0.05)
     assert FIXED_GAINS[1] == pytest.approx(2 * 0.7 * 10.0 * m_hat, abs=0.05)
+
+
+def test_eq78_gains_are_a_30_s_overdamped_loop_in_any_consistent_units():
+    """Eq. (78): Kd/Kp = 80.5/2.68646 = 30 s whatever the (consistent) units, so the slow
+    pole is ≈ -Kp/Kd for every reading with ζ ≫ 1; only the stiffness (the sag) changes."""
+    rows = eq78_readings(leg_mass=38.9)
+    for name, r in rows.items():
+        assert np.prod(r["poles"]).real == pytest.approx(r["kp"] / 38.9, rel=1e-9), name
+        if r["zeta"] > 10:
+            assert r["slow_time_constant"] == pytest.approx(80.5 / 2.68646, rel=1e-3), name
+    assert rows["N/mm, N·s/mm (= kN/m)"]["kp"] == pytest.approx(2686.46)
+    assert rows["lbf/in, lbf·s/in"]["kp"] == pytest.approx(2.68646 * 175.1268, rel=1e-6)
+
+
+def test_static_payload_sag_matches_the_legs_axial_stiffness():
+    """The 15 lb block adds a z sag W / (kp Σ c_i²), c_i the z component of leg i's unit
+    vector (z decoupled from the other coordinates by the legs' mirror symmetry)."""
+    kp, a = 3887.8, np.array([0.0, 0.0, 14.5 * INCH, 0.0, 0.0, 0.0])
+    d = static_sag_in(kp, a, payload_mass=PAYLOAD_MASS) - static_sag_in(kp, a)
+    q = leg_vectors(a)
+    c = q[:, 2] / np.linalg.norm(q, axis=1)
+    assert d == pytest.approx(-PAYLOAD_MASS * 9.81 / (kp * np.sum(c**2)) / INCH, rel=0.03)

@@ -41,17 +41,31 @@ draws Tables 1 and 2 with the paper's numbers beside the measured ones.
 
 Reading of the paper and choices (see also the library modules):
 
-* The paper prints no masses, no adaptation rates and no blend time of the circle; the
-  library's documented defaults are used (:data:`~drake_robctl.schemes.stewart.FIXED_GAINS`
-  from its tuning procedure, :func:`~drake_robctl.experiments.spbm_tuning.tune_fixed_gains`;
-  :func:`~drake_robctl.schemes.stewart.default_adaptation_rates`; :math:`t_1` = 11.1 s so
-  that the circle is a quarter done at the payload step).
-* Both controllers start at rest in the equilibrium of the initial PD gains holding the
-  path's start pose against gravity.  Eq. (40) has no gravity term, so the platform sags
-  under its own weight there (z error −0.21 in at the start of the vertical path, −0.26 in
-  on the circle, whose start is 3 in off-centre): the adaptive controller's largest error is
-  that initial sag, which its growing gains then remove (the ``_loaded`` metrics and
-  ``time_of_max_error_*_s`` show it).
+* The paper prints no masses and no blend time of the circle; the library's documented
+  defaults are used (:math:`t_1` = 11.1 s so that the circle is a quarter done at the
+  payload step).
+* Fixed gains: eq. (78) prints :math:`K_p = 2.68646\,I_6`, :math:`K_d = 80.5\,I_6` without
+  units.  In every consistent reading (one force and one length unit, seconds)
+  :math:`K_d/K_p` = 30 s, so the leg loop is overdamped with a 30 s time constant; only
+  N/mm (kN/m) gives a stiffness near the paper's loaded sag (static −0.59 in at z = 14.5 in
+  against the paper's −0.475 in), and then :math:`K_d` = 80 500 N·s/m is past the sampled
+  stability limit of our 1 ms step (:math:`K_d T/\hat m` = 2.07 > 2); see
+  :func:`~drake_robctl.analysis.stewart_gains.eq78_readings`.  The runs keep
+  :data:`~drake_robctl.schemes.stewart.FIXED_GAINS` from the tuning procedure the paper
+  describes (:func:`~drake_robctl.experiments.spbm_tuning.tune_fixed_gains`); eq. (78) can
+  be run with ``kp=2686.46 kd=80500 time_step=5e-4``.
+* Adaptation rates: not printed.  :func:`~drake_robctl.schemes.stewart.
+  default_adaptation_rates` times one common scale, :data:`ADAPTATION_RATE_SCALE`, the one
+  parameter calibrated to one stated number (the adaptive steady state −0.056 in).
+* Start: the paper's runs start "at a vertical position z0" and the adaptive maximum
+  (0.188 in) is below the fixed average (0.386 in), so the record cannot begin in the fixed
+  gains' sag; the cases start at rest at the start pose with the controller switched on
+  (``start="desired"``: eq. (40) has no gravity term, so the platform first sags under its
+  weight, −0.25 in with the fixed gains).  ``start="equilibrium"`` (the old default, at
+  rest in that sag) shows the sensitivity: the adaptive maximum is then the 0.215 in sag at
+  t = 0.
+* The payload pulls straight down at the platform centroid: the paper says only that the
+  block is tied to the platform by a long string.
 * Table 2's fixed-gain leg 6 maximum reads 0.6020 in the scanned table and 0.6620 in the
   text; :data:`PAPER_TABLE2` keeps the text's value (both are far above the adaptive 0.1952).
 
@@ -86,7 +100,7 @@ from .skeleton import define_experiment
 from .spbm_figures import (animate_case, circle_figures, common_figures, paper_table_figure,
                            vertical_figures)
 
-__all__ = ["PaperTable", "PAPER_TABLE1", "PAPER_TABLE2", "PAPER_STEADY_ERROR_Z_IN",
+__all__ = ["ADAPTATION_RATE_SCALE", "PaperTable", "PAPER_TABLE1", "PAPER_TABLE2", "PAPER_STEADY_ERROR_Z_IN",
            "POUND", "VERTICAL_METRICS", "CIRCLE_METRICS", "SPBM_EXPERIMENTS", "TABLE_CASES",
            "SPBMCase", "vertical_path", "circle_path", "study_case", "measure_case"]
 
@@ -150,6 +164,15 @@ PAPER_TABLE2 = PaperTable(
 PAPER_STEADY_ERROR_Z_IN = {"fixed": -0.475, "adaptive": -0.056}
 """Steady-state z error under full payload (document 002 §5, Figs. 8-9, text) [in]."""
 
+ADAPTATION_RATE_SCALE = 0.026
+r"""The one calibrated parameter: α1, α2 = 0.026 × :func:`~drake_robctl.schemes.stewart.
+default_adaptation_rates`, the common scale that gives the paper's adaptive steady state
+(−0.056 in, :data:`PAPER_STEADY_ERROR_Z_IN`) on ``spbm-vertical-adaptive`` (start=desired):
+scales 0.01 and 0.03 gave −0.0763 and −0.0535 in (a power law, error ∝ scale^−0.32, as
+:math:`\dot K_p \propto q_e^2` with :math:`q_e \propto 1/K_p` predicts, −1/3), whose
+interpolation 0.026 gave −0.0560 in.  Every other Table 1-2 entry is a check
+(``spbm-tables``, ratios measured / paper)."""
+
 #: Contractual metrics of the experiments (issue 6).
 VERTICAL_METRICS = ("max_error_z_in", "avg_error_z_in", "max_error_leg1_in",
                     "avg_error_leg1_in")
@@ -201,9 +224,10 @@ def _case_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
                   low=1e-6),
     ]
     if controller == "adaptive":
-        ps.append(Parameter("adaptation_rate_scale", 1.0, "",
+        ps.append(Parameter("adaptation_rate_scale", ADAPTATION_RATE_SCALE, "",
                             "α1, α2 = scale × the library's default rates (a sustained 1 mm "
-                            "error adds Kp(0) per second)", low=1e-6, high=1e6))
+                            "error adds Kp(0) per second); default calibrated to the paper's "
+                            "adaptive steady state −0.056 in", low=1e-6, high=1e6))
     if kind == "vertical":
         ps += [
             Parameter("lift_height_in", 17.0, "in", "z where the string lifts the block", low=1.0),
@@ -233,9 +257,11 @@ def _case_parameters(kind: str, controller: str) -> tuple[Parameter, ...]:
                       low=0.0, high=MAX_SIMULATED_TIME),
         ]
     ps += [
-        Parameter("start", "equilibrium", "",
-                  "initial state: rest at the equilibrium of the initial PD gains, or at the "
-                  "desired start pose", choices=("equilibrium", "desired")),
+        Parameter("start", "desired", "",
+                  "initial state: at rest at the path's start pose when the controller is "
+                  "switched on (the paper's 'first starting at z0'; the platform then sags "
+                  "under its weight), or already at rest in the sagged equilibrium of the "
+                  "initial PD gains (the old default)", choices=("desired", "equilibrium")),
         Parameter("time_step", 1e-3, "s", "SAP plant step (also the FK and adaptation period)",
                   low=1e-4, high=5e-3),
         Parameter("log_period", 0.01, "s", "logger period", low=1e-3, high=0.1),
@@ -337,7 +363,7 @@ def _record(result: SPBMCase, params: dict, ctx) -> None:
 
 def _label(controller: str, params: dict) -> str:
     s = "fixed-gain PD" if controller == "fixed" else "adaptive PD (MRAC)"
-    if controller == "adaptive" and params["adaptation_rate_scale"] != 1.0:
+    if controller == "adaptive" and params["adaptation_rate_scale"] != ADAPTATION_RATE_SCALE:
         s += f", α × {params['adaptation_rate_scale']:g}"
     if params["payload_mass_lb"] != 15.0:
         s += f", payload {params['payload_mass_lb']:g} lb"
@@ -404,8 +430,8 @@ for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
 # ---------------------------------------------------------------------------- spbm-tables
 def _case_overrides(exp_id: str, params: dict) -> dict:
     names = {p.name for p in get_experiment(exp_id).parameters}
-    over = {k: params[k] for k in ("payload_mass_lb", "kp", "kd", "adaptation_rate_scale")
-            if k in names}
+    over = {k: params[k] for k in ("payload_mass_lb", "kp", "kd", "adaptation_rate_scale",
+                                   "start") if k in names}
     if params["duration"] > 0.0:
         over["duration"] = params["duration"]
     return over
@@ -429,6 +455,11 @@ def _tables_study(params: dict, ctx) -> dict:
     return {"measured": measured, "reused": reused}
 
 
+def _ratio(measured, paper: float):
+    """measured / paper, or None when not measured."""
+    return None if measured is None or not math.isfinite(measured) else measured / paper
+
+
 def _table_rows(result: dict):
     """``(table, kind, metric, row)`` for every row of Tables 1-2: paper beside measured."""
     measured = result["measured"]
@@ -439,7 +470,8 @@ def _table_rows(result: dict):
             yield table, kind, k, {
                 "paper_fixed": pf, "paper_adaptive": pa,
                 "measured_fixed": mf.get(k), "measured_adaptive": ma.get(k),
-                "measured_fixed_loaded": mf.get(kl), "measured_adaptive_loaded": ma.get(kl)}
+                "measured_fixed_loaded": mf.get(kl), "measured_adaptive_loaded": ma.get(kl),
+                "ratio_fixed": _ratio(mf.get(k), pf), "ratio_adaptive": _ratio(ma.get(k), pa)}
 
 
 def _tables_measure(result: dict, params: dict) -> dict:
@@ -449,6 +481,7 @@ def _tables_measure(result: dict, params: dict) -> dict:
         for c in ("fixed", "adaptive"):
             metrics[f"{kind}_{c}_{k}"] = row[f"measured_{c}"]
             metrics[f"{kind}_{c}_{kl}"] = row[f"measured_{c}_loaded"]
+            metrics[f"{kind}_{c}_{k[:-3]}_ratio"] = row[f"ratio_{c}"]
     metrics["reused_runs"] = float(sum(result["reused"].values()))
     return metrics
 
@@ -502,8 +535,11 @@ define_experiment(
         Parameter("kp", float(FIXED_GAINS[0]), "N/m", "fixed gain / Kp(0): Kp = kp·I", low=1e-6),
         Parameter("kd", float(FIXED_GAINS[1]), "N·s/m", "fixed gain / Kd(0): Kd = kd·I",
                   low=1e-6),
-        Parameter("adaptation_rate_scale", 1.0, "", "α1, α2 = scale × the default rates",
+        Parameter("adaptation_rate_scale", ADAPTATION_RATE_SCALE, "",
+                  "α1, α2 = scale × the default rates (default: calibrated)",
                   low=1e-6, high=1e6),
+        Parameter("start", "desired", "", "initial state of every case (see the cases' "
+                  "'start')", choices=("desired", "equilibrium")),
         Parameter("reuse_runs", True, "", "reuse finished case runs with the same parameters "
                   "found in the output folder"),
     ),
@@ -513,24 +549,45 @@ define_experiment(
 
 
 # ---------------------------------------------------------------------------- claims
+#: Table 1's ratio of the adaptive to the fixed maximum |z error|, 0.1880 / 0.4990 = 0.377.
+PAPER_VERTICAL_MAX_RATIO = PAPER_TABLE1.rows["max_error_z_in"][1] / PAPER_TABLE1.rows["max_error_z_in"][0]
+#: The band the vertical claim accepts for that ratio: at most ½ (adaptive at most half the
+#: fixed maximum, as the claim says "beats"), at least half the paper's ratio (an adaptive
+#: maximum far below the paper's would be adaptation the paper's record does not show).
+VERTICAL_RATIO_BAND = (0.5 * PAPER_VERTICAL_MAX_RATIO, 0.5)
+
+
 def _judge_vertical(m) -> ClaimResult:
     f, a = m["spbm-vertical-fixed"], m["spbm-vertical-adaptive"]
     zf, za = claim_metric(f, "max_error_z_in"), claim_metric(a, "max_error_z_in")
     lf, la = claim_metric(f, "max_error_z_loaded_in"), claim_metric(a, "max_error_z_loaded_in")
     gf, ga = claim_metric(f, "avg_error_z_loaded_in"), claim_metric(a, "avg_error_z_loaded_in")
     ta = claim_metric(a, "time_of_max_error_z_s")
-    holds = bool(math.isfinite(zf) and math.isfinite(za) and za <= 0.5 * zf)
+    lo, hi = VERTICAL_RATIO_BAND
+    r = za / zf if math.isfinite(zf) and zf > 0.0 else float("nan")
+    holds = bool(math.isfinite(r) and lo <= r <= hi)
+    why = "" if holds else (" — does not hold: " + (
+        "a run is missing" if not math.isfinite(r) else
+        f"the ratio is above {hi:g}, the adaptive maximum is not half the fixed one" if r > hi
+        else f"the ratio is below {lo:.2f}: the adaptive controller beats the fixed one by far "
+             f"more than Table 1 does"))
     return ClaimResult(
-        f"max |z error| {za:.3f} in (adaptive) vs {zf:.3f} in (fixed), ratio {za / zf:.2f} "
-        f"(criterion ≤ 0.5; the adaptive maximum is at t = {ta:.2f} s); with the payload on: "
-        f"max {la:.3f} vs {lf:.3f} in (ratio {la / lf:.2f}), mean {ga:.3f} vs {gf:.3f} in",
-        holds)
+        f"max |z error| {za:.3f} in (adaptive, at t = {ta:.2f} s) vs {zf:.3f} in (fixed), ratio "
+        f"{r:.2f} (paper {PAPER_VERTICAL_MAX_RATIO:.2f}; accepted {lo:.2f}-{hi:.2f}); with the "
+        f"payload on: max {la:.3f} vs {lf:.3f} in, mean {ga:.3f} vs {gf:.3f} in" + why, holds)
 
 
 register_claim(Claim(
     id="spbm-vertical-adaptive-beats-fixed", source="002 Tables 1-2",
-    text="adaptive PD beats fixed PD under payload steps: vertical z max error 0.188 vs 0.499 in "
-         "(judged: adaptive max |z error| ≤ half the fixed one, over the whole run)",
+    text="vertical motion with the 15 lb step: the adaptive PD's maximum |z error| is a fraction "
+         "of the fixed PD's. Document: Table 1, 0.1880 vs 0.4990 in (ratio 0.38), over the "
+         "recorded run. Measured: max |z error| of the FK estimate over the whole run. Our "
+         "reading where the document is silent: the controller is switched on with the platform "
+         "at rest at the start pose z0 ('first starting at z0'; parameter start=desired — with "
+         "start=equilibrium the adaptive maximum is the 0.215 in initial sag of the fixed gains "
+         "and the claim fails), and the adaptation rates are the library's rule times one "
+         "common scale calibrated to the document's adaptive steady state (−0.056 in). Judged "
+         "two-sided on the ratio adaptive/fixed: ≤ 0.5 and ≥ half the paper's ratio (0.19)",
     paper_value="max |z error| 0.1880 in (adaptive) vs 0.4990 in (fixed), Table 1",
     experiments=("spbm-vertical-fixed", "spbm-vertical-adaptive"), evaluate=_judge_vertical))
 
@@ -555,22 +612,55 @@ register_claim(Claim(
     experiments=("spbm-circle-fixed", "spbm-circle-adaptive"), evaluate=_judge_circle))
 
 
+#: Table 2's bound on the fixed controller's radial deviation from the circle: the deviation
+#: cannot exceed the largest xy error, √(0.437² + 0.349²) = 0.559 in.
+TABLE2_FIXED_RADIAL_BOUND = math.hypot(PAPER_TABLE2.rows["max_error_x_in"][0],
+                                       PAPER_TABLE2.rows["max_error_y_in"][0])
+#: The range of the fixed radial deviation the off-track claim accepts: half the bound to the
+#: bound [in] (our choice: the table gives the bound, not where on the circle x and y peak).
+OFF_TRACK_RANGE = (0.5 * TABLE2_FIXED_RADIAL_BOUND, TABLE2_FIXED_RADIAL_BOUND)
+
+
 def _judge_off_track(m) -> ClaimResult:
     f, a = m["spbm-circle-fixed"], m["spbm-circle-adaptive"]
     rf, ra = claim_metric(f, "max_radial_error_loaded_in"), claim_metric(a, "max_radial_error_loaded_in")
+    lo, hi = OFF_TRACK_RANGE
+    in_range = math.isfinite(rf) and lo <= rf <= hi
+    twice = math.isfinite(rf) and math.isfinite(ra) and rf >= 2.0 * ra
+    holds = bool(in_range and twice)
+    why = []
+    if not (math.isfinite(rf) and math.isfinite(ra)):
+        why.append("a run is missing")
+    else:
+        if not in_range:
+            why.append(f"the fixed deviation is {'above' if rf > hi else 'below'} Table 2's "
+                       f"range {lo:.2f}-{hi:.2f} in")
+        if not twice:
+            why.append(f"it is only {rf / ra:.2f}× the adaptive one (< 2×)")
     return ClaimResult(
-        f"largest radial deviation with the payload on: {rf:.3f} in (fixed) vs {ra:.3f} in "
-        f"(adaptive), R = 3 in",
-        bool(math.isfinite(rf) and math.isfinite(ra) and rf >= 0.5 and ra < rf))
+        f"largest radial deviation from the R = 3 in circle with the payload on: {rf:.3f} in "
+        f"(fixed) vs {ra:.3f} in (adaptive), ratio {rf / ra if ra > 0 else float('nan'):.2f}; "
+        f"Table 2's range for the fixed one {lo:.2f}-{hi:.2f} in"
+        + ("" if holds else " — does not hold: " + "; ".join(why)), holds)
 
 
 register_claim(Claim(
-    id="spbm-circle-fixed-off-track", source="002 §5 (Fig. 14)",
-    text="after the payload step the fixed-gain controller degrades and gets totally off-track "
-         "after half of the circle, while the adaptive one stays close to it (judged: fixed "
-         "radial deviation ≥ 0.5 in with the payload on, adaptive smaller)",
-    paper_value="fixed: 'totally off-track' after half the circle; adaptive: 'relatively small "
-                "deviation'",
+    id="spbm-circle-fixed-off-track", source="002 §5 (Fig. 14), Table 2",
+    text="circle with the 15 lb step at 10 s: the fixed-gain controller deviates from the circle "
+         "much more than the adaptive one. Document: the text says the fixed controller "
+         "'finally gets totally off-track after it completes half of the circle' while the "
+         "adaptive one keeps a 'relatively small deviation' (Fig. 14); but Table 2's own fixed "
+         "maxima (x 0.437, y 0.349 in) bound its radial deviation by √(0.437² + 0.349²) = "
+         "0.56 in on the 3 in circle (19 % of R): the text and the table disagree, and the claim "
+         "is judged on the table. Measured: the largest |r − R| of the FK estimate with the "
+         "payload on. Our reading where the document is silent: the block hangs from the "
+         "platform centroid and pulls straight down (the paper says only that it is 'tied to "
+         "the payload platform by a string', a long one; hanging straight below, its swing "
+         "along the circle would add a lateral force m ω² R ≈ 0.06 N, 0.1 % of its weight); "
+         "the range accepted for the fixed deviation is half the bound to the bound. Judged: "
+         "fixed deviation in 0.28-0.56 in and ≥ 2× the adaptive one",
+    paper_value="text: 'totally off-track' (fixed) vs 'relatively small deviation' (adaptive); "
+                "Table 2: fixed x, y maxima 0.437, 0.349 in (radial ≤ 0.56 in)",
     experiments=("spbm-circle-fixed", "spbm-circle-adaptive"), evaluate=_judge_off_track))
 
 
@@ -587,7 +677,9 @@ def _judge_steady(m) -> ClaimResult:
 register_claim(Claim(
     id="spbm-vertical-steady-state", source="002 §5 (Figs. 8-9)",
     text="under full payload the fixed gains leave a steady-state z error; the adaptive gains "
-         "reduce it to a small fraction (judged: |adaptive| ≤ ¼ |fixed|)",
+         "reduce it to a small fraction (judged: |adaptive| ≤ ¼ |fixed|). The adaptive value is "
+         "the one number the adaptation-rate scale is calibrated to (ADAPTATION_RATE_SCALE), so "
+         "only the fixed side is an independent check",
     paper_value=f"{PAPER_STEADY_ERROR_Z_IN['fixed']:+.3f} in (fixed) vs "
                 f"{PAPER_STEADY_ERROR_Z_IN['adaptive']:+.3f} in (adaptive)",
     experiments=("spbm-vertical-fixed", "spbm-vertical-adaptive"), evaluate=_judge_steady))

@@ -48,7 +48,10 @@ r"""(Kp, Kd) [N/m, N·s/m] chosen by the tuning procedure
 (:func:`~drake_robctl.analysis.stewart_gains.nominal_leg_mass`), rounded to 0.1; the
 adaptive controller starts from them.  Measured max |z error| on the unloaded vertical
 path: 0.253 in (the sag under the platform's own weight); 0.394 in at 8 rad/s, 5.53 in at
-2 rad/s; the damping changes it by < 0.1 %."""
+2 rad/s; the damping changes it by < 0.1 %.  The paper's own eq. (78), 2.68646 / 80.5 with
+no units, is not used: in any consistent units it is an overdamped loop with a 30 s time
+constant (:math:`K_d/K_p` = 30 s), see
+:func:`~drake_robctl.analysis.stewart_gains.eq78_readings`."""
 
 
 def default_adaptation_rates(kp0: float = FIXED_GAINS[0], kd0: float = FIXED_GAINS[1]):
