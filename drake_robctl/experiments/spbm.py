@@ -418,9 +418,11 @@ for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
             + ("Leg PD of eq. (40) with constant gains (FIXED_GAINS, tuned on the unloaded "
                "vertical path). " if _ctrl == "fixed" else
                "Leg PD of eq. (40) with the gains adapted by eqs. (76)-(77) from the fixed "
-               "gains (reference model ω = 10 rad/s, ζ = 0.7, Q = 2 I12). ")
-            + "Fig. 5 scheme on the SAP plant with its six closed chains; errors in inches of "
-              "the FK estimate from the LDTs (max/avg of |e|, all samples and payload-on only)."),
+               "gains (reference model ω = 10 rad/s, ζ = 0.7, Q = 2 I12; rates scaled by "
+               "ADAPTATION_RATE_SCALE, calibrated to the paper's steady state −0.056 in). ")
+            + "Fig. 5 scheme on the SAP plant with its six closed chains, switched on with the "
+              "platform at rest at the start pose; errors in inches of the FK estimate from the "
+              "LDTs (max/avg of |e|, all samples and payload-on only)."),
         parameters=_case_parameters(_kind, _ctrl), study=_case(_kind, _ctrl),
         measure=measure_case, record=_record, figures=_figures,
         metrics=VERTICAL_METRICS if _kind == "vertical" else CIRCLE_METRICS,
