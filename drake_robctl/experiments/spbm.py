@@ -50,10 +50,14 @@ Reading of the paper and choices (see also the library modules):
   N/mm (kN/m) gives a stiffness near the paper's loaded sag (static −0.59 in at z = 14.5 in
   against the paper's −0.475 in), and then :math:`K_d` = 80 500 N·s/m is past the sampled
   stability limit of our 1 ms step (:math:`K_d T/\hat m` = 2.07 > 2); see
-  :func:`~drake_robctl.analysis.stewart_gains.eq78_readings`.  The runs keep
+  :func:`~drake_robctl.analysis.stewart_gains.eq78_readings`.  Run at 0.5 ms
+  (``kp=2686.46 kd=80500 time_step=5e-4``) on the vertical path it is consistent with
+  Table 1's fixed column only if the platform was already resting in its sag
+  (``start=equilibrium``: z max 0.424, avg 0.374, steady −0.401 in, leg 1 max 0.372, avg
+  0.329 in against 0.499, 0.386, −0.475, 0.359, 0.207); switched on at the start pose the
+  30 s creep leaves z at −0.23 in by the end of the dwell (no steady state).  The runs keep
   :data:`~drake_robctl.schemes.stewart.FIXED_GAINS` from the tuning procedure the paper
-  describes (:func:`~drake_robctl.experiments.spbm_tuning.tune_fixed_gains`); eq. (78) can
-  be run with ``kp=2686.46 kd=80500 time_step=5e-4``.
+  describes (:func:`~drake_robctl.experiments.spbm_tuning.tune_fixed_gains`).
 * Adaptation rates: not printed.  :func:`~drake_robctl.schemes.stewart.
   default_adaptation_rates` times one common scale, :data:`ADAPTATION_RATE_SCALE`, the one
   parameter calibrated to one stated number (the adaptive steady state −0.056 in).
