@@ -592,8 +592,10 @@ register_claim(Claim(
          "at rest at the start pose z0 ('first starting at z0'; parameter start=desired — with "
          "start=equilibrium the adaptive maximum is the 0.215 in initial sag of the fixed gains "
          "and the claim fails), and the adaptation rates are the library's rule times one "
-         "common scale calibrated to the document's adaptive steady state (−0.056 in). Judged "
-         "two-sided on the ratio adaptive/fixed: ≤ 0.5 and ≥ half the paper's ratio (0.19)",
+         "common scale calibrated to the document's adaptive steady state (−0.056 in; at the "
+         "uncalibrated scale 1 the adaptive maximum is 0.033 in, ratio 0.08, and the claim "
+         "fails the other way). Judged two-sided on the ratio adaptive/fixed: ≤ 0.5 and ≥ half "
+         "the paper's ratio (0.19)",
     paper_value="max |z error| 0.1880 in (adaptive) vs 0.4990 in (fixed), Table 1",
     experiments=("spbm-vertical-fixed", "spbm-vertical-adaptive"), evaluate=_judge_vertical))
 
@@ -663,8 +665,9 @@ register_claim(Claim(
          "platform centroid and pulls straight down (the paper says only that it is 'tied to "
          "the payload platform by a string', a long one; hanging straight below, its swing "
          "along the circle would add a lateral force m ω² R ≈ 0.06 N, 0.1 % of its weight); "
-         "the range accepted for the fixed deviation is half the bound to the bound. Judged: "
-         "fixed deviation in 0.28-0.56 in and ≥ 2× the adaptive one",
+         "the range accepted for the fixed deviation is half the bound to the bound; the "
+         "verdict does not depend on the start (start=equilibrium: 0.355 vs 0.122 in, 2.9×). "
+         "Judged: fixed deviation in 0.28-0.56 in and ≥ 2× the adaptive one",
     paper_value="text: 'totally off-track' (fixed) vs 'relatively small deviation' (adaptive); "
                 "Table 2: fixed x, y maxima 0.437, 0.349 in (radial ≤ 0.56 in)",
     experiments=("spbm-circle-fixed", "spbm-circle-adaptive"), evaluate=_judge_off_track))
