@@ -514,10 +514,10 @@ def _tables_figures(result: dict, params: dict, ctx) -> None:
     measured = result["measured"]
     for table, kind in ((PAPER_TABLE1, "vertical"), (PAPER_TABLE2, "circle")):
         mf, ma = measured[f"spbm-{kind}-fixed"], measured[f"spbm-{kind}-adaptive"]
-        ctx.save_figure(paper_table_figure(table, {"fixed": mf, "adaptive": ma}),
+        ctx.save_figure(paper_table_figure(table, {"fixed": mf, "adaptive": ma}, ratios=True),
                         "table1" if table is PAPER_TABLE1 else "table2",
                         f"{table.name} ({table.caption.lower()}): the paper's numbers beside "
-                        "the measured ones (inches)")
+                        "the measured ones (inches) and their ratios measured / paper")
 
 
 _TABLE_METRICS = tuple(f"{kind}_{c}_{k}" for table, kind in ((PAPER_TABLE1, "vertical"),

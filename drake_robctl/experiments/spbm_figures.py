@@ -193,7 +193,8 @@ def _fmt(v) -> str:
     return "—" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.4f}"
 
 
-def paper_table_figure(table, measured: dict, *, title: str | None = None):
+def paper_table_figure(table, measured: dict, *, title: str | None = None,
+                       ratios: bool = False):
     """Matplotlib table: the paper's numbers beside the measured ones.
 
     Parameters
@@ -205,6 +206,9 @@ def paper_table_figure(table, measured: dict, *, title: str | None = None):
         Column label -> metrics dict (e.g. ``{"fixed": m_fixed, "adaptive": m_adaptive}``);
         each column shows ``metrics[row]``, and a ``"... (loaded)"`` column is added for every
         column whose metrics have the ``_loaded`` variants.
+    ratios : bool
+        Add a ``"<label> / paper"`` column (measured over the paper's value of the same
+        controller) for the columns labelled ``"fixed"`` and ``"adaptive"``.
 
     Returns
     -------
@@ -223,6 +227,14 @@ def paper_table_figure(table, measured: dict, *, title: str | None = None):
             cols.append(f"measured {lab}\n(payload on)")
             for k in table.rows:
                 cells[k].append(_fmt(m.get(k.replace("_in", "_loaded_in"))))
+    if ratios:
+        for j, lab in ((0, "fixed"), (1, "adaptive")):
+            if lab in measured:
+                cols.append(f"{lab}\nmeasured / paper")
+                for k in table.rows:
+                    v = measured[lab].get(k)
+                    cells[k].append("—" if v is None or not math.isfinite(v) else
+                                    f"{v / table.rows[k][j]:.2f}")
     rows = list(table.rows)
     fig, ax = plt.subplots(figsize=(1.6 + 1.35 * len(cols), 0.9 + 0.36 * len(rows)))
     ax.axis("off")
