@@ -53,26 +53,28 @@ def short_rect_metrics(out):
 def test_rectangle_joint_path_stays_on_the_rectangle_at_constant_cruise_speed():
     path, joint = puma_rectangle()
     assert path.perimeter == pytest.approx(1.0)
-    assert path.duration == pytest.approx(rect.DEFAULT_DURATION) == pytest.approx(5.8)
+    # The default speed makes the run last the paper's 8 s record (Figs. 8-9: 0-8000 ms).
+    assert path.duration == pytest.approx(rect.DEFAULT_DURATION) == pytest.approx(8.0)
+    assert path.speed == pytest.approx(1.0 / 6.2)
     # FK of the interpolated joint path, between the IK samples too, is on the rectangle.
-    t = np.linspace(0.0, path.duration, 7001)
+    t = np.linspace(0.0, path.duration, 8001)
     q, qd, _ = joint.sample(t)
     p = kin.fkine_many(q)[:, :3, 3]
     assert np.abs(p - path.position(t)).max() < 1e-6
     # The tool orientation is constant.
     R = kin.fkine_many(q[::50])[:, :3, :3]
     assert np.abs(R - RECTANGLE_ORIENTATION).max() < 1e-6
-    # Flange speed from the joint rates: 0.25 m/s on the straight parts, at rest on corners.
+    # Flange speed from the joint rates: 1/6.2 m/s on the straight parts, at rest on corners.
     J = np.array([kin.jacob0(x) for x in q])
     v = np.einsum("kij,kj->ki", J, qd)[:, :3]
     speed = np.linalg.norm(v, axis=1)
     _, corners, cruise = path.phases(t)
-    assert np.abs(speed[cruise] - 0.25).max() < 1e-3
+    assert np.abs(speed[cruise] - path.speed).max() < 1e-3
     for tc in path.corner_times:
         assert speed[np.argmin(np.abs(t - tc))] < 1e-3
     # During cruise the velocity is along one side: it is parallel to the side direction.
     k = np.flatnonzero(cruise)[len(np.flatnonzero(cruise)) // 2]
-    assert abs(np.linalg.norm(np.cross(v[k], path.velocity(t[k])))) < 1e-3 * 0.25 ** 2
+    assert abs(np.linalg.norm(np.cross(v[k], path.velocity(t[k])))) < 1e-3 * path.speed ** 2
     # At the IK samples the rates are exact.
     Jk = np.array([kin.jacob0(x) for x in joint.q[::20]])
     vk = np.einsum("kij,kj->ki", Jk, joint.qd[::20])[:, :3]
@@ -259,7 +261,11 @@ def test_rectangle_parameters_are_sweepable():
     exp = get_experiment("dob-rect-dob-1000-1ms")
     params = exp.resolve({"inertia_estimate_scale": "0.9", "payload_mass": "5"})
     assert params["inertia_estimate_scale"] == 0.9 and params["payload_mass"] == 5.0
-    assert exp.parameter("duration").default == pytest.approx(5.8)
+    assert exp.parameter("duration").default == pytest.approx(8.0)
+    assert exp.parameter("viscous_friction").default is False  # the paper's assumption
+    old = get_experiment("dob-rect-pd-gravity-viscous-fast")
+    assert old.parameter("speed").default == 0.25 and old.parameter("viscous_friction").default
+    assert old.parameter("duration").default == pytest.approx(5.8)
     with pytest.raises(ValueError, match="payload_mass"):
         exp.resolve({"payload_mass": -1})
 
@@ -284,3 +290,59 @@ def test_dob_claims_evaluate_on_measured_metrics(out, short_rect_metrics):
     assert results["003-eq4-load-rejection"].holds
     assert not results["003-fig9-ts-2ms"].holds
     assert "diverged" in results["003-fig9-ts-2ms"].measured
+
+
+# ---------------------------------------------------------------------------- claim judges
+
+def _judge(cid, metrics):
+    claim = next(c for c in claims() if c.id == cid)
+    return claim.evaluate({e: metrics.get(e, {}) for e in claim.experiments})
+
+
+def _errors(run, motion=None, **extra):
+    return {"max_cartesian_error": run, "max_cartesian_error_motion": run if motion is None
+            else motion, "rms_cartesian_error_motion": 0.5 * run, **extra}
+
+
+@pytest.mark.parametrize("obs, obs_motion, holds", [
+    (0.8e-3, 0.8e-3, True),     # slightly smaller over the run and during the motion
+    (1.3e-3, 0.8e-3, False),    # larger over the run (e.g. the observer's start transient)
+    (0.1e-3, 0.1e-3, False),    # 10× smaller is not "slightly"
+    (0.8e-3, 0.2e-3, False),    # 5× smaller during the motion
+])
+def test_observer_vs_gravity_is_judged_both_ways(obs, obs_motion, holds):
+    m = {"dob-rect-dob-1000-1ms": _errors(obs, obs_motion),
+         "dob-rect-pd-gravity": _errors(1e-3)}
+    assert _judge("003-fig8-observer-vs-gravity", m).holds is holds
+
+
+@pytest.mark.parametrize("ratio, holds", [(0.01, True), (0.05, False), (0.001, False)])
+def test_hundredfold_is_judged_both_ways_and_shows_the_old_setting(ratio, holds):
+    m = {"dob-rect-pd-gravity": _errors(ratio * 0.03, error_ratio_to_pd=ratio,
+                                        pd_max_cartesian_error=0.03),
+         "dob-rect-pd-gravity-viscous": {"error_ratio_to_pd": 1 / 20.0},
+         "dob-rect-pd-gravity-viscous-fast": {"error_ratio_to_pd": 1 / 11.8}}
+    r = _judge("003-fig8-gravity-100x", m)
+    assert r.holds is holds
+    assert "20× with Corke's viscous friction" in r.measured and "11.8×" in r.measured
+
+
+@pytest.mark.parametrize("run, motion, holds", [(1.5, 1.5, True), (3.1, 1.5, False),
+                                                (1.5, 4.6, False)])
+def test_load_is_judged_against_the_unloaded_observer(run, motion, holds):
+    m = {"dob-rect-dob-1000-1ms": _errors(1e-3),
+         # 100× better than P-D alone with the same load: that alone does not make it hold
+         "dob-rect-dob-load-10kg": _errors(run * 1e-3, motion * 1e-3, error_ratio_to_pd=0.01,
+                                           pd_max_cartesian_error=0.1)}
+    assert _judge("003-robust-load-10kg", m).holds is holds
+
+
+def test_omega143_gives_the_eq8_prediction_beside_the_measurement():
+    m = {"dob-rect-dob-1000-1ms": _errors(1e-3, start_transient_error=1e-3),
+         "dob-rect-dob-143-1ms": _errors(5.2e-3, start_transient_error=5e-3,
+                                         error_ratio_to_pd=0.05)}
+    r = _judge("003-fig9-omega143", m)
+    assert not r.holds and "6.99×" in r.measured and "5.2×" in r.measured
+    m["dob-rect-dob-143-1ms"] = _errors(1.2e-3, start_transient_error=5e-3,
+                                        error_ratio_to_pd=0.05)
+    assert _judge("003-fig9-omega143", m).holds

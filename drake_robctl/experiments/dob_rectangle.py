@@ -8,8 +8,13 @@ and the text reports ±20 % inertia-estimate errors and a load of up to 10 kg.
 
 Setting (our choices where the paper gives nothing; all are parameters)
 -----------------------------------------------------------------------
-* **Robot**: the Puma 560 ``MultibodyPlant`` (Corke's model, with its viscous joint friction
-  :math:`BG^2`, no Coulomb friction), **continuous-time**, integrated by Drake's
+* **Robot**: the Puma 560 ``MultibodyPlant`` (Corke's model) **without friction**
+  (``viscous_friction=False``): the paper's analysis assumes "that friction is negligibly
+  small" (003, Fig. 3) and lists friction among the unmodelled "loading efforts", and its
+  gravity feed-forward is the "exact compensation of the disturbing torques" (Conclusions),
+  which it is only on a frictionless robot; ``viscous_friction=True`` adds Corke's viscous
+  joint friction :math:`BG^2` (no Coulomb friction) uncompensated, our earlier default.
+  **Continuous-time**, integrated by Drake's
   error-controlled RK3 with steps of at most the controller period.  The controller is the
   discrete bank of P-D controllers
   (:class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank`, :math:`T_s`) and of
@@ -19,11 +24,14 @@ Setting (our choices where the paper gives nothing; all are parameters)
   on a continuous robot, as in the paper.
 * **Path**: a 0.3 m (along y) × 0.2 m (along z) rectangle in the vertical plane x = 0.55 m in
   front of the robot, centred at (0.55, 0, −0.2) m in the base frame (shoulder height is
-  z = 0), tool pointing along +x (the orientation of the named pose ``qn``), cruise speed
-  0.25 m/s with 0.2 s constant accelerations / decelerations at the corners (1.25 m/s²), on
-  the "run" IK branch (right arm, elbow up, no wrist flip; manipulability ≥ 0.083, ``|q5|`` ≥ 0.99
-  rad, joint rates ≤ 0.55 rad/s along the path); 0.5 s at rest on the first corner before
-  the motion and 0.5 s after: 5.8 s in all (the paper's plots span 8 s; the rectangle's size and speed are not given).
+  z = 0), tool pointing along +x (the orientation of the named pose ``qn``), 0.2 s constant
+  accelerations / decelerations at the corners, on the "run" IK branch (right arm, elbow up,
+  no wrist flip; manipulability ≥ 0.083, ``|q5|`` ≥ 0.99 rad); 0.5 s at rest on the first corner
+  before the motion and 0.5 s after.  The paper gives neither the rectangle's size nor its
+  speed, but its Figs. 8-9 span 8 s (time axes 0-8000 ms): the cruise speed is the one that
+  makes the run last those 8 s, 1/6.2 ≈ 0.161 m/s (0.81 m/s² at the corners;
+  :data:`~drake_robctl.planners.rectangle.PAPER_TIMED_SPEED`).  ``speed=0.25`` is our
+  earlier default (1.25 m/s² at the corners, 5.8 s in all).
 * **Gains**: :math:`K_p = \\omega_n^2`, :math:`K_v = 2\\zeta\\omega_n` on every joint with
   ωn = 20 rad/s, ζ = 1 (the paper gives none); desired-acceleration feed-forward in every
   scheme (eq. 15).
@@ -40,6 +48,11 @@ Setting (our choices where the paper gives nothing; all are parameters)
   only" to 2 ms: ``dob-rect-dob-1000-2ms`` (P-D at 1 ms) and, at the same two rates, the
   −20 % inertia estimate ``dob-rect-dob-2ms-inertia-minus20``;
   ``dob-rect-dob-1000-2ms-single-rate`` samples both at 2 ms.
+* **Sensitivity runs** (not the paper's setting): ``dob-rect-pd-gravity-viscous`` (Corke's
+  viscous friction on, same path), ``dob-rect-pd-gravity-viscous-fast`` and
+  ``dob-rect-dob-1000-1ms-viscous-fast`` (friction on and the 0.25 m/s, 5.8 s path: our
+  earlier setting) show how much the "100 times better than P-D alone" ratios of Fig. 8 owe
+  to these two choices; the claims report them beside the judged ratio.
 
 Layout: the block scheme is
 :func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_loop`, the path
@@ -172,10 +185,11 @@ def rectangle_task(params: dict) -> RectangleTask:
 # ----------------------------------------------------------------------------------------------
 
 def _parameters(*, omega_r=0.0, period=1e-3, observer_period=None, gravity_feedforward=False,
-                inertia_estimate_scale=1.0, payload_mass=0.0) -> tuple[Parameter, ...]:
-    d = _TASK
+                inertia_estimate_scale=1.0, payload_mass=0.0, viscous_friction=False,
+                speed=None) -> tuple[Parameter, ...]:
+    d = _TASK if speed is None else RectangleTask(speed=speed)
     return (
-        Parameter("duration", DEFAULT_DURATION, "s",
+        Parameter("duration", round(d.duration, 9), "s",
                   "simulated time (the default covers holds and the whole rectangle)",
                   low=1e-3, high=MAX_SIMULATED_TIME),
         Parameter("omega_r", float(omega_r), "1/s", "observer gain Kr = bandwidth (0: P-D alone)",
@@ -195,7 +209,9 @@ def _parameters(*, omega_r=0.0, period=1e-3, observer_period=None, gravity_feedf
         Parameter("omega_n", PD_OMEGA_N, "rad/s", "P-D natural frequency, every joint (Kp = ωn²)",
                   low=1e-2),
         Parameter("zeta", PD_ZETA, "", "P-D damping factor, every joint (Kv = 2ζωn)", low=1e-3),
-        Parameter("viscous_friction", True, "", "viscous joint friction BG² in the simulated robot"),
+        Parameter("viscous_friction", bool(viscous_friction), "",
+                  "Corke's viscous joint friction BG² in the simulated robot, uncompensated "
+                  "(off: the paper's 'friction negligibly small')"),
         Parameter("centre", tuple(d.centre), "m", "rectangle centre (base frame x, y, z)"),
         Parameter("width", d.width, "m", "first side length (along the plane's first axis)",
                   low=1e-3),
@@ -203,7 +219,8 @@ def _parameters(*, omega_r=0.0, period=1e-3, observer_period=None, gravity_feedf
         Parameter("plane", d.plane, "", "plane of the rectangle (yz: vertical, facing the "
                   "robot; xy: horizontal; xz: vertical through the base)",
                   choices=tuple(RECTANGLE_PLANES)),
-        Parameter("speed", d.speed, "m/s", "cruise speed along the sides", low=1e-3),
+        Parameter("speed", d.speed, "m/s", "cruise speed along the sides (default: the run "
+                  "lasts the paper's 8 s record; 0.25: our earlier 5.8 s path)", low=1e-3),
         Parameter("ramp_time", d.ramp_time, "s",
                   "constant acceleration/deceleration time at each corner",
                   low=1e-3, high=MAX_SIMULATED_TIME),
@@ -414,6 +431,8 @@ class _Spec:
     note: str = ""
     inertia_estimate_scale: float = 1.0
     payload_mass: float = 0.0
+    viscous_friction: bool = False
+    speed: float | None = None
 
     @property
     def schemes(self) -> tuple[str, ...]:
@@ -432,6 +451,13 @@ _TWO_RATE_NOTE = (
     "the secondary velocity feedback loops) leads to short relatively large transients at each "
     "corner of the trajectory, but does not decrease the tracking accuracy\" (003, Simulation "
     "results): observers at To = 2 ms (ωr·To = 2, the limit), P-D bank at 1 ms.  ")
+
+#: The sensitivity runs: our settings where the paper assumes no friction or gives no timing.
+_SENSITIVITY_NOTE = (
+    "Not the paper's setting: a sensitivity run of the Fig. 8 comparison to our modelling "
+    "choices (Corke's viscous joint friction on and uncompensated, where the paper assumes "
+    "friction 'negligibly small'; or the 0.25 m/s path of 5.8 s, where the paper's records "
+    "last 8 s).  ")
 
 _SPECS = (
     _Spec("dob-rect-pd", "Puma rectangle: P-D control alone (Fig. 8, dotted)"),
@@ -457,14 +483,26 @@ _SPECS = (
           omega_r=1000.0, inertia_estimate_scale=0.8),
     _Spec("dob-rect-dob-load-10kg", "Puma rectangle: P-D + observers, 10 kg payload unknown to "
           "the controller", omega_r=1000.0, payload_mass=10.0),
+    # Sensitivity of the Fig. 8 ratios to our choices where the paper is silent or assumes.
+    _Spec("dob-rect-pd-gravity-viscous", "Puma rectangle: P-D + exact gravity feed-forward, "
+          "Corke's viscous friction on (sensitivity of Fig. 8)", gravity_feedforward=True,
+          viscous_friction=True, note=_SENSITIVITY_NOTE),
+    _Spec("dob-rect-pd-gravity-viscous-fast", "Puma rectangle: P-D + exact gravity feed-forward, "
+          "viscous friction, 0.25 m/s (our earlier setting; sensitivity of Fig. 8)",
+          gravity_feedforward=True, viscous_friction=True, speed=0.25, note=_SENSITIVITY_NOTE),
+    _Spec("dob-rect-dob-1000-1ms-viscous-fast", "Puma rectangle: P-D + observers, ωr = 1000 1/s, "
+          "Ts = 1 ms, viscous friction, 0.25 m/s (our earlier setting; sensitivity of Fig. 8)",
+          omega_r=1000.0, viscous_friction=True, speed=0.25, note=_SENSITIVITY_NOTE),
 )
 
 #: Ids of the rectangle experiments.
 RECTANGLE_EXPERIMENTS = tuple(s.id for s in _SPECS)
 
 _DESCRIPTION = (
-    "Puma 560 (continuous MultibodyPlant, viscous friction) whose flange follows a 0.3 m × 0.2 m "
-    "rectangle in the vertical plane x = 0.55 m at 0.25 m/s with 0.2 s ramps at the corners "
+    "Puma 560 (continuous MultibodyPlant, frictionless unless viscous_friction is on) whose "
+    "flange follows a 0.3 m × 0.2 m rectangle in the vertical plane x = 0.55 m, at the speed "
+    "that makes the run last the paper's 8 s record (1/6.2 ≈ 0.161 m/s) unless speed is set, "
+    "with 0.2 s ramps at the corners "
     "(0.5 s rest before and after), driven by the discrete bank of P-D controllers "
     "(ωn = 20 rad/s, ζ = 1, acceleration feed-forward, M̂ = diag M(q0)) with or without "
     "disturbance observers (each block with its own sample period) and exact gravity "
@@ -484,7 +522,8 @@ for _spec in _SPECS:
                                observer_period=_spec.observer_period,
                                gravity_feedforward=_spec.gravity_feedforward,
                                inertia_estimate_scale=_spec.inertia_estimate_scale,
-                               payload_mass=_spec.payload_mass),
+                               payload_mass=_spec.payload_mass,
+                               viscous_friction=_spec.viscous_friction, speed=_spec.speed),
         study=rectangle_study,
         measure=rectangle_metrics,
         figures=_figures,
@@ -500,12 +539,19 @@ for _spec in _SPECS:
 # Claims (003 Figs. 8-9 and the robustness sentence)
 # ----------------------------------------------------------------------------------------------
 
-#: "~100× better": closer to 100× than to 10× on a log scale.
-_HUNDREDFOLD = 10.0 ** -1.5
-#: "≈": within 20 %.
-_ABOUT = 1.2
+#: "100 times better": an improvement closer to 100× than to 10× or to 1000× on a log scale,
+#: i.e. an error ratio in [10^-2.5, 10^-1.5] (316× to 31.6× better).
+_HUNDREDFOLD = (10.0 ** -2.5, 10.0 ** -1.5)
+#: "slightly smaller": smaller (ratio ≤ 1) but not by more than a factor 2 (ratio ≥ 0.5): the
+#: paper plots both at the same ×100 scale in Fig. 8 and calls them "of the same order of
+#: magnitude" (Conclusions); a factor 2 or more is not "slightly".
+_SLIGHTLY_SMALLER = (0.5, 1.0)
 #: "barely worse", "insensitive", "does not decrease the accuracy": at most 1.5×.
 _NOT_SIGNIFICANTLY = 1.5
+#: "fairly robust versus the load": the loaded observer's error at most 2× the unloaded one
+#: (a looser bound than the 1.5× of "unsensitive", said of the inertia error in the same
+#: sentence).
+_FAIRLY_ROBUST = 2.0
 
 
 def _m(m, exp, name):
@@ -520,43 +566,114 @@ def _fmt(x, unit="m"):
     return f"{x:.3g} {unit}".strip()
 
 
+def _ratio(a, b) -> float:
+    return a / b if np.isfinite(a) and np.isfinite(b) and b > 0 else float("nan")
+
+
+def _in_band(x, band) -> bool:
+    return bool(np.isfinite(x) and band[0] <= x <= band[1])
+
+
 def _claim_observer_vs_gravity(m) -> ClaimResult:
-    obs = _m(m, "dob-rect-dob-1000-1ms", "max_cartesian_error")
+    obs = _m(m, _OBS, "max_cartesian_error")
     grav = _m(m, "dob-rect-pd-gravity", "max_cartesian_error")
-    obs_rms = _m(m, "dob-rect-dob-1000-1ms", "rms_cartesian_error")
-    grav_rms = _m(m, "dob-rect-pd-gravity", "rms_cartesian_error")
-    holds = bool(np.isfinite(obs) and np.isfinite(grav) and obs <= _ABOUT * grav)
+    obs_mo = _m(m, _OBS, "max_cartesian_error_motion")
+    grav_mo = _m(m, "dob-rect-pd-gravity", "max_cartesian_error_motion")
+    obs_rms = _m(m, _OBS, "rms_cartesian_error_motion")
+    grav_rms = _m(m, "dob-rect-pd-gravity", "rms_cartesian_error_motion")
+    r_run, r_mo, r_rms = _ratio(obs, grav), _ratio(obs_mo, grav_mo), _ratio(obs_rms, grav_rms)
+    holds = _in_band(r_run, _SLIGHTLY_SMALLER) and _in_band(r_mo, _SLIGHTLY_SMALLER)
+    lo, hi = _SLIGHTLY_SMALLER
+    why = ""
+    if not holds:
+        worse = [w for w, r in (("over the run", r_run), ("during the motion", r_mo))
+                 if not _in_band(r, _SLIGHTLY_SMALLER)]
+        why = (f"; not 'slightly smaller' {' and '.join(worse)}: "
+               + ("the observer's error is the larger" if max(r_run, r_mo) > hi
+                  else f"the observer's error is more than {1 / lo:g}× smaller (on a "
+                       f"frictionless robot gravity feed-forward leaves the coupling, "
+                       f"Coriolis and inertia-variation torques (M(q) − M̂)q̈ + C(q, q̇)q̇, "
+                       f"which the observers reject too; over the run the observers' max is "
+                       f"their start transient at rest)"))
+    old_obs = _m(m, _OBS + "-viscous-fast", "max_cartesian_error")
+    old_grav = _m(m, "dob-rect-pd-gravity-viscous-fast", "max_cartesian_error")
+    old_obs_mo = _m(m, _OBS + "-viscous-fast", "max_cartesian_error_motion")
+    old_grav_mo = _m(m, "dob-rect-pd-gravity-viscous-fast", "max_cartesian_error_motion")
+    why += (f"; with viscous friction at 0.25 m/s (our earlier setting) the ratios are "
+            f"{_ratio(old_obs, old_grav):.3g} over the run and "
+            f"{_ratio(old_obs_mo, old_grav_mo):.3g} during the motion")
     return ClaimResult(
-        f"max error {_fmt(obs)} with observers (ωr = 1000, Ts = 1 ms) vs {_fmt(grav)} with exact "
-        f"gravity feed-forward (RMS {_fmt(obs_rms)} vs {_fmt(grav_rms)}); ratio "
-        f"{obs / grav:.3g} (judged: ≤ {_ABOUT:g})", holds)
+        f"paper: observers (ωr = 1000, Ts = 1 ms) give \"errors slightly smaller than those "
+        f"resulting from exact feed forward compensation of the gravity effects\" (Fig. 8 "
+        f"plots both ×100); measured (frictionless, 8 s record): max error over the run "
+        f"{_fmt(obs)} with observers vs {_fmt(grav)} with gravity feed-forward (ratio "
+        f"{r_run:.3g}), during the motion {_fmt(obs_mo)} vs {_fmt(grav_mo)} ({r_mo:.3g}), RMS "
+        f"during the motion {_fmt(obs_rms)} vs {_fmt(grav_rms)} ({r_rms:.3g}); our reading of "
+        f"'slightly smaller': ratio in [{lo:g}, {hi:g}] both over the run and during the "
+        f"motion" + why, holds)
 
 
-def _claim_hundredfold(exp, what):
+def _claim_hundredfold(exp, what, sensitivity=()):
+    """'100 times better than P-D alone' on ``exp`` (max error over the run, as Fig. 8 plots
+    the whole record); ``sensitivity``: (experiment, setting) pairs whose ratios are reported
+    beside it, not judged."""
+    lo, hi = _HUNDREDFOLD
+
     def evaluate(m) -> ClaimResult:
         ratio = _m(m, exp, "error_ratio_to_pd")
         err = _m(m, exp, "max_cartesian_error")
         pd = _m(m, exp, "pd_max_cartesian_error")
-        holds = bool(np.isfinite(ratio) and ratio <= _HUNDREDFOLD)
-        return ClaimResult(
-            f"{what}: max error {_fmt(err)} vs {_fmt(pd)} for P-D alone, i.e. "
-            f"{1.0 / ratio:.3g}× better (judged: ≥ {1.0 / _HUNDREDFOLD:.3g}×, closer to 100× "
-            f"than to 10×)" if np.isfinite(ratio) and ratio > 0 else f"{what}: no finite ratio",
-            holds)
+        motion = _ratio(_m(m, "dob-rect-pd", "max_cartesian_error_motion"),
+                        _m(m, exp, "max_cartesian_error_motion"))
+        holds = _in_band(ratio, _HUNDREDFOLD)
+        if not (np.isfinite(ratio) and ratio > 0):
+            return ClaimResult(f"{what}: no finite ratio", False)
+        text = (f"paper: \"in both cases the accuracy is 100 times better than with P-D "
+                f"control alone\" (Fig. 8: observer and gravity errors plotted ×100 against P-D "
+                f"alone); measured on the paper's assumptions (frictionless robot, the path timed "
+                f"to its 8 s record): {what}: max error over the run {_fmt(err)} vs {_fmt(pd)} "
+                f"for P-D alone, i.e. {1.0 / ratio:.3g}× better (judged: between {1 / hi:.3g}× "
+                f"and {1 / lo:.3g}×, closer to 100× than to 10× or 1000×; during the motion "
+                f"alone {motion:.3g}×, not judged)")
+        if not holds:
+            text += (f"; not 100×: {'less than' if ratio > hi else 'more than'} "
+                     f"{1 / (hi if ratio > hi else lo):.3g}×")
+        parts = []
+        for e, setting in sensitivity:
+            r = _m(m, e, "error_ratio_to_pd")
+            parts.append(f"{1.0 / r:.3g}× {setting}" if np.isfinite(r) and r > 0
+                         else f"n/a {setting}")
+        if parts:
+            text += ("; sensitivity to the modelling choices: " + ", ".join(parts)
+                     + " (P-D alone sags under gravity at rest, so its error shrinks little "
+                       "with speed while the compensated error grows with the corners' "
+                       "accelerations; uncompensated friction adds to the compensated error)")
+        return ClaimResult(text, holds)
     return evaluate
 
 
 def _claim_omega143(m) -> ClaimResult:
-    a = _m(m, "dob-rect-dob-1000-1ms", "max_cartesian_error_motion")
+    a = _m(m, _OBS, "max_cartesian_error_motion")
     b = _m(m, "dob-rect-dob-143-1ms", "max_cartesian_error_motion")
-    sa = _m(m, "dob-rect-dob-1000-1ms", "start_transient_error")
+    sa = _m(m, _OBS, "start_transient_error")
     sb = _m(m, "dob-rect-dob-143-1ms", "start_transient_error")
     rb = _m(m, "dob-rect-dob-143-1ms", "error_ratio_to_pd")
-    holds = bool(np.isfinite(a) and np.isfinite(b) and b <= _NOT_SIGNIFICANTLY * a)
-    return ClaimResult(
-        f"max error during the motion {_fmt(b)} with ωr = 143 vs {_fmt(a)} with ωr = 1000 "
-        f"({b / a:.3g}×; judged: ≤ {_NOT_SIGNIFICANTLY:g}×); start transient {_fmt(sb)} vs "
-        f"{_fmt(sa)}; still {1.0 / rb:.3g}× better than P-D alone", holds)
+    ratio = _ratio(b, a)
+    holds = bool(np.isfinite(ratio) and ratio <= _NOT_SIGNIFICANTLY)
+    predicted = 1000.0 / 143.0
+    text = (f"paper: \"reducing the observer gains by a factor of 7 ... does not decrease "
+            f"significantly the performances, except for short larger 'pulses' at the very "
+            f"beginning\" (Fig. 9); measured: max error during the motion {_fmt(b)} with "
+            f"ωr = 143 vs {_fmt(a)} with ωr = 1000 ({ratio:.3g}×; judged: ≤ "
+            f"{_NOT_SIGNIFICANTLY:g}×); the paper's own eq. 8, Fr(s) = s/(s + ωr) / (s² + "
+            f"2ζωn s + ωn²), predicts a residual ≈ ḋ/(ωr ωn²) below ωr, i.e. "
+            f"{predicted:.3g}× for the 7× gain cut; start transient {_fmt(sb)} vs {_fmt(sa)}; "
+            f"still {1.0 / rb:.3g}× better than P-D alone")
+    if not holds and np.isfinite(ratio):
+        text += (f"; it does not hold: the 7× smaller gain leaves a {ratio:.3g}× larger error "
+                 f"during the motion, as eq. 8 says it must grow (with 1/ωr for a disturbance "
+                 f"slower than ωr), not 'insignificantly'")
+    return ClaimResult(text, holds)
 
 
 def _limit_text(omega_r: float, observer_period: float) -> str:
@@ -626,15 +743,30 @@ def _claim_inertia(m) -> ClaimResult:
 
 
 def _claim_load(m) -> ClaimResult:
-    load = _m(m, "dob-rect-dob-load-10kg", "max_cartesian_error")
-    ratio = _m(m, "dob-rect-dob-load-10kg", "error_ratio_to_pd")
-    pd = _m(m, "dob-rect-dob-load-10kg", "pd_max_cartesian_error")
-    nominal = _m(m, "dob-rect-dob-1000-1ms", "max_cartesian_error")
-    holds = bool(np.isfinite(ratio) and ratio <= 0.1)
-    return ClaimResult(
-        f"max error {_fmt(load)} with a 10 kg payload ({load / nominal:.3g}× the unloaded "
-        f"{_fmt(nominal)}), against {_fmt(pd)} for P-D alone with the same payload "
-        f"({1.0 / ratio:.3g}× better; judged: ≥ 10× better)", holds)
+    exp = "dob-rect-dob-load-10kg"
+    load = _m(m, exp, "max_cartesian_error")
+    nominal = _m(m, _OBS, "max_cartesian_error")
+    load_mo = _m(m, exp, "max_cartesian_error_motion")
+    nominal_mo = _m(m, _OBS, "max_cartesian_error_motion")
+    ratio = _m(m, exp, "error_ratio_to_pd")
+    pd = _m(m, exp, "pd_max_cartesian_error")
+    r_run, r_mo = _ratio(load, nominal), _ratio(load_mo, nominal_mo)
+    holds = bool(np.isfinite(r_run) and np.isfinite(r_mo)
+                 and max(r_run, r_mo) <= _FAIRLY_ROBUST)
+    text = (f"paper: \"fairly robust versus the load (up to 10 kgs) carried by the robot "
+            f"end-effector\" (Simulation results, no figure); our reading of 'fairly robust': "
+            f"the loaded observer's max error at most {_FAIRLY_ROBUST:g}× the unloaded one, over "
+            f"the run and during the motion (looser than the {_NOT_SIGNIFICANTLY:g}× of "
+            f"'unsensitive' said of the inertia error); measured: {_fmt(load)} with a 10 kg "
+            f"payload vs {_fmt(nominal)} unloaded over the run ({r_run:.3g}×), {_fmt(load_mo)} "
+            f"vs {_fmt(nominal_mo)} during the motion ({r_mo:.3g}×); for scale, P-D alone with "
+            f"the same payload {_fmt(pd)} ({1.0 / ratio:.3g}× worse than the loaded observer)")
+    if not holds and np.isfinite(r_run) and np.isfinite(r_mo):
+        text += (f"; it does not hold: the payload multiplies the error by more than "
+                 f"{_FAIRLY_ROBUST:g}× (its gravity and inertia torques, unknown to the "
+                 f"controller, are a larger disturbance, whose residual after the observer, "
+                 f"≈ ḋ/(ωr ωn²) by eq. 8, grows with it)")
+    return ClaimResult(text, holds)
 
 
 _OBS = "dob-rect-dob-1000-1ms"
@@ -643,33 +775,45 @@ register_claim(Claim(
     id="003-fig8-observer-vs-gravity",
     source="003 Fig. 8",
     text="High-gain disturbance observers (ωr = 1000 s⁻¹, Ts = 1 ms) give workspace position "
-         "errors slightly smaller than exact feed-forward compensation of gravity.",
-    paper_value="observer errors ≈ or below gravity feed-forward",
-    experiments=(_OBS, "dob-rect-pd-gravity"),
+         "errors slightly smaller than exact feed-forward compensation of gravity (our reading: "
+         "observer/gravity max error in [0.5, 1] over the run and during the motion).",
+    paper_value="observer errors slightly below gravity feed-forward",
+    experiments=(_OBS, "dob-rect-pd-gravity", _OBS + "-viscous-fast",
+                 "dob-rect-pd-gravity-viscous-fast"),
     evaluate=_claim_observer_vs_gravity,
 ))
 register_claim(Claim(
     id="003-fig8-observer-100x",
     source="003 Fig. 8",
-    text="With the observers the accuracy is about 100 times better than with P-D control alone.",
+    text="With the observers the accuracy is about 100 times better than with P-D control alone "
+         "(judged on a frictionless robot along the path timed to the paper's 8 s record; our "
+         "earlier setting shown beside it).",
     paper_value="~100× better than P-D alone",
-    experiments=(_OBS,),
-    evaluate=_claim_hundredfold(_OBS, "observers ωr = 1000, Ts = 1 ms"),
+    experiments=(_OBS, "dob-rect-pd", "dob-rect-dob-1000-1ms-viscous-fast"),
+    evaluate=_claim_hundredfold(_OBS, "observers ωr = 1000, Ts = 1 ms", sensitivity=(
+        ("dob-rect-dob-1000-1ms-viscous-fast",
+         "with Corke's viscous friction at 0.25 m/s (5.8 s; our earlier setting)"),)),
 ))
 register_claim(Claim(
     id="003-fig8-gravity-100x",
     source="003 Fig. 8",
     text="With exact gravity feed-forward the accuracy is also about 100 times better than with "
-         "P-D control alone.",
+         "P-D control alone (judged on a frictionless robot along the path timed to the paper's "
+         "8 s record; with friction and on our earlier path shown beside it).",
     paper_value="~100× better than P-D alone",
-    experiments=("dob-rect-pd-gravity",),
-    evaluate=_claim_hundredfold("dob-rect-pd-gravity", "exact gravity feed-forward"),
+    experiments=("dob-rect-pd-gravity", "dob-rect-pd", "dob-rect-pd-gravity-viscous",
+                 "dob-rect-pd-gravity-viscous-fast"),
+    evaluate=_claim_hundredfold("dob-rect-pd-gravity", "exact gravity feed-forward", sensitivity=(
+        ("dob-rect-pd-gravity-viscous", "with Corke's viscous friction on the same path"),
+        ("dob-rect-pd-gravity-viscous-fast",
+         "with viscous friction at 0.25 m/s (5.8 s; our earlier setting)"))),
 ))
 register_claim(Claim(
     id="003-fig9-omega143",
     source="003 Fig. 9",
     text="Reducing the observer gains by a factor of 7 (ωr = 143 s⁻¹) does not decrease the "
-         "performance significantly, except for short larger pulses at the very beginning.",
+         "performance significantly, except for short larger pulses at the very beginning "
+         "(judged: ≤ 1.5× during the motion; the paper's eq. 8 predicts ≈ 7×).",
     paper_value="barely worse than ωr = 1000 (except start pulses)",
     experiments=(_OBS, "dob-rect-dob-143-1ms"),
     evaluate=_claim_omega143,
@@ -716,7 +860,7 @@ register_claim(Claim(
     id="003-robust-load-10kg",
     source="003 Simulation results",
     text="The control system is fairly robust versus the load (up to 10 kg) carried by the end "
-         "effector.",
+         "effector (our reading: the loaded observer's error at most 2× the unloaded one).",
     paper_value="fairly robust up to 10 kg",
     experiments=(_OBS, "dob-rect-dob-load-10kg"),
     evaluate=_claim_load,

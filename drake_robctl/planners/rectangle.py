@@ -32,8 +32,8 @@ from drake_robctl.planners.trajectory import CartesianTrajectory, JointTrajector
 from drake_robctl.robot_data.puma560 import NAMED_POSES
 from drake_robctl.validation import as_vector, check_positive
 
-__all__ = ["RECTANGLE_PLANES", "RECTANGLE_ORIENTATION", "RECTANGLE_CONFIG", "RectanglePath",
-           "RectangleTask", "rectangle_path", "rectangle_joint_trajectory", "puma_rectangle"]
+__all__ = ["PAPER_RECORD_LENGTH", "PAPER_TIMED_SPEED", "RECTANGLE_CONFIG", "RECTANGLE_ORIENTATION",
+           "RECTANGLE_PLANES", "RectanglePath", "RectangleTask", "rectangle_path", "rectangle_joint_trajectory", "puma_rectangle"]
 
 #: In-plane axes (u, w) of the named planes, in the base frame: the first side runs along u,
 #: the second along w.
@@ -285,16 +285,28 @@ def rectangle_joint_trajectory(path: RectanglePath, *, q_start=None,
     return joint
 
 
+#: Length of the records plotted in document 003's Figs. 8-9 (s): their time axes run 0-8000 ms.
+PAPER_RECORD_LENGTH = 8.0
+#: Cruise speed (m/s) that makes the default rectangle (perimeter 1 m, four sides with 0.2 s
+#: ramps at both ends, 0.5 s holds before and after) last :data:`PAPER_RECORD_LENGTH`:
+#: :math:`V = 1.0 / (8 - 0.5 - 0.5 - 4 \cdot 0.2)`.
+PAPER_TIMED_SPEED = 2.0 * (0.3 + 0.2) / (PAPER_RECORD_LENGTH - 0.5 - 0.5 - 4 * 0.2)
+
+
 @dataclass(frozen=True)
 class RectangleTask:
     """The rectangle of document 003's simulations, with our choices where the paper is silent.
 
-    Gorez & Galardini give neither the size, the speed nor the plane of the rectangle; the
-    defaults are a 0.3 m (along y) × 0.2 m (along z) rectangle in the vertical plane
-    x = 0.55 m in front of the robot, centred at (0.55, 0, −0.2) m in the base frame
-    (shoulder height is z = 0), cruise speed 0.25 m/s with 0.2 s constant accelerations /
-    decelerations at the corners, 0.5 s at rest on the first corner before the motion and
-    0.5 s after: 5.8 s in all.
+    Gorez & Galardini give neither the size, the speed nor the plane of the rectangle; what
+    they give is the length of the record: the time axes of their Figs. 8-9 run from 0 to
+    8000 (ms at Ts = 1 ms), i.e. :data:`PAPER_RECORD_LENGTH` = 8 s.  The defaults are a
+    0.3 m (along y) × 0.2 m (along z) rectangle in the vertical plane x = 0.55 m in front of
+    the robot, centred at (0.55, 0, −0.2) m in the base frame (shoulder height is z = 0),
+    0.2 s constant accelerations / decelerations at the corners, 0.5 s at rest on the first
+    corner before the motion and 0.5 s after, and the cruise speed :data:`PAPER_TIMED_SPEED`
+    = 1/6.2 ≈ 0.161 m/s that makes the whole run last those 8 s (0.5 + 1.0/V + 4 · 0.2 +
+    0.5 = 8; acceleration 0.81 m/s² at the corners).  The earlier default,
+    0.25 m/s (1.25 m/s² at the corners, 5.8 s in all), is ``speed=0.25``.
 
     Attributes
     ----------
@@ -312,13 +324,18 @@ class RectangleTask:
         Rest on the first corner before the motion and after it (s).
     path_rate : float
         IK sampling rate of each side (Hz).
+
+    Notes
+    -----
+    :data:`PAPER_TIMED_SPEED` is computed for the default size, ramps and holds; change any of
+    them and the run no longer lasts 8 s unless ``speed`` is changed with them.
     """
 
     centre: tuple[float, float, float] = (0.55, 0.0, -0.2)
     width: float = 0.3
     height: float = 0.2
     plane: str = "yz"
-    speed: float = 0.25
+    speed: float = PAPER_TIMED_SPEED
     ramp_time: float = 0.2
     start_hold: float = 0.5
     end_hold: float = 0.5
