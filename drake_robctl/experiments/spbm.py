@@ -57,8 +57,8 @@ Reading of the paper and choices (see also the library modules):
   30 s creep leaves z at −0.23 in by the end of the dwell (no steady state).  The runs keep
   :data:`~drake_robctl.schemes.stewart.FIXED_GAINS` from the tuning procedure the paper
   describes (:func:`~drake_robctl.experiments.spbm_tuning.tune_fixed_gains`).
-* Adaptation rates: not printed.  :func:`~drake_robctl.schemes.stewart.
-  default_adaptation_rates` times one common scale, :data:`ADAPTATION_RATE_SCALE`, the one
+* Adaptation rates: not printed.  :func:`~drake_robctl.schemes.stewart.default_adaptation_rates`
+  times one common scale, :data:`ADAPTATION_RATE_SCALE`, the one
   parameter calibrated to one stated number (the adaptive steady state −0.056 in).
 * Start: the paper's runs start "at a vertical position z0" and the adaptive maximum
   (0.188 in) is below the fixed average (0.386 in), so the record cannot begin in the fixed
@@ -168,8 +168,8 @@ PAPER_STEADY_ERROR_Z_IN = {"fixed": -0.475, "adaptive": -0.056}
 """Steady-state z error under full payload (document 002 §5, Figs. 8-9, text) [in]."""
 
 ADAPTATION_RATE_SCALE = 0.026
-r"""The one calibrated parameter: α1, α2 = 0.026 × :func:`~drake_robctl.schemes.stewart.
-default_adaptation_rates`, the common scale that gives the paper's adaptive steady state
+r"""The one calibrated parameter: α1, α2 = 0.026 ×
+:func:`~drake_robctl.schemes.stewart.default_adaptation_rates`, the common scale that gives the paper's adaptive steady state
 (−0.056 in, :data:`PAPER_STEADY_ERROR_Z_IN`) on ``spbm-vertical-adaptive`` (start=desired):
 scales 0.01 and 0.03 gave −0.0763 and −0.0535 in (a power law, error ∝ scale^−0.32, as
 :math:`\dot K_p \propto q_e^2` with :math:`q_e \propto 1/K_p` predicts, −1/3), whose
@@ -554,7 +554,7 @@ define_experiment(
 
 
 # ---------------------------------------------------------------------------- claims
-#: Table 1's ratio of the adaptive to the fixed maximum |z error|, 0.1880 / 0.4990 = 0.377.
+#: Table 1's ratio of the adaptive to the fixed maximum ``|z error|``, 0.1880 / 0.4990 = 0.377.
 PAPER_VERTICAL_MAX_RATIO = PAPER_TABLE1.rows["max_error_z_in"][1] / PAPER_TABLE1.rows["max_error_z_in"][0]
 #: The band the vertical claim accepts for that ratio: at most ½ (adaptive at most half the
 #: fixed maximum, as the claim says "beats"), at least half the paper's ratio (an adaptive
