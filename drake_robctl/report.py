@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import html
 import os
+import sys
 import traceback
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -320,6 +323,18 @@ def _scheme_pictures(results: dict, out: Path, resume: bool, failures: dict) -> 
         return {}
 
 
+@contextlib.contextmanager
+def _warnings_as_lines(experiment_id: str):
+    """Inside the block, a warning is one line ``<experiment>: <Category>: <message>`` written
+    above the progress bar (``tqdm.write``), not Python's two-line form glued to the bar."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        tqdm.write(f"{experiment_id}: {category.__name__}: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
+
+
 def build_report(out: str | Path = "report", *, only: list[str] | None = None,
                  overrides: dict | None = None, resume: bool = True, animate: bool = True,
                  progress: bool = True, studies: bool | None = None) -> ReportResult:
@@ -357,7 +372,9 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
         names = {p.name for p in exp.parameters}
         exp_over = {k: v for k, v in (overrides or {}).items() if k in names}
         try:
-            results[exp.id] = run_experiment(exp.id, exp_over, out, animate=animate, resume=resume)
+            with _warnings_as_lines(exp.id):
+                results[exp.id] = run_experiment(exp.id, exp_over, out, animate=animate,
+                                                 resume=resume)
         except KeyboardInterrupt:
             raise
         except Exception:

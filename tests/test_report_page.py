@@ -172,3 +172,18 @@ def test_a_claim_on_a_failed_run_is_shown_and_links_to_the_failure(tmp_path):
     page.feed(rep.index.read_text())
     assert f"#{exp.id}" in page.claim_rows[f"claim-{claim.id}"]
     assert all(_resolve(tmp_path, r, page.ids) for r in page.links)
+
+
+def test_a_warning_during_a_report_is_one_line_naming_the_experiment(capsys):
+    import warnings
+
+    from drake_robctl.report import _warnings_as_lines
+
+    with _warnings_as_lines("dob-rect-dob-1000-2ms"):
+        warnings.warn("omega_r·period = 2 is on the limit", UserWarning, stacklevel=1)
+    err = capsys.readouterr().err
+    assert err == "dob-rect-dob-1000-2ms: UserWarning: omega_r·period = 2 is on the limit\n"
+    with warnings.catch_warnings(record=True) as caught:  # the usual handling is back after it
+        warnings.simplefilter("always")
+        warnings.warn("after", UserWarning, stacklevel=1)
+    assert [str(w.message) for w in caught] == ["after"]

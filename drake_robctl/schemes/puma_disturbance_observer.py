@@ -21,6 +21,7 @@ these schemes: Drake's error-controlled RK3 with steps of at most the shortest p
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,10 @@ from pydrake.systems.framework import Context
 from pydrake.systems.primitives import Adder, Gain
 
 from ..controllers.discrete_pd_bank import DiscretePDBank
-from ..observers.discrete_disturbance_observer import DiscreteDisturbanceObserver
+from ..observers.discrete_disturbance_observer import (
+    DiscreteDisturbanceObserver,
+    ObserverStabilityWarning,
+)
 from ..planners.rectangle import puma_rectangle
 from ..planners.trajectory import JointTrajectory
 from ..plants.puma560 import PumaPerturbation, make_puma560_plant
@@ -286,9 +290,12 @@ def fig7_puma_pd_observer() -> Scheme:
 
 def fig7_puma_two_rate() -> Scheme:
     """Fig. 7 in the paper's two-rate setting (Fig. 9, dotted): P-D bank at 1 ms, observers at
-    2 ms, ωr = 1000 1/s."""
-    return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=1000.0, period=1e-3,
-                                        observer_period=2e-3)
+    2 ms, ωr = 1000 1/s.  The observers sit on their stability limit ωr·To = 2 there; the
+    experiments that run this setting say so, so building the picture does not warn."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ObserverStabilityWarning)
+        return puma_pd_observer_bank_loop(puma_rectangle()[1], omega_r=1000.0, period=1e-3,
+                                            observer_period=2e-3)
 
 
 def fig8_puma_pd_gravity() -> Scheme:
