@@ -50,9 +50,7 @@ def scheme_dot(name: str) -> str:
     UnknownSchemeError
         For a name not in the catalog (the message lists the valid ones).
     """
-    entry = SCHEMES.get(name)
-    scheme = entry.build()
-    return block_scheme_dot(scheme.diagram, **picture_options(entry, scheme))
+    return _draw(name, block_scheme_dot)
 
 
 def scheme_svg(name: str) -> str:
@@ -64,9 +62,15 @@ def scheme_svg(name: str) -> str:
     UnknownSchemeError
         For a name not in the catalog (the message lists the valid ones).
     """
+    return _draw(name, block_scheme_svg)
+
+
+def _draw(name: str, writer) -> str:
+    """Build catalog scheme ``name`` with the document's settings and draw it with ``writer``
+    (:func:`block_scheme_dot` or :func:`block_scheme_svg`) as the pictures do."""
     entry = SCHEMES.get(name)
     scheme = entry.build()
-    return block_scheme_svg(scheme.diagram, **picture_options(entry, scheme))
+    return writer(scheme.diagram, **picture_options(entry, scheme))
 
 
 def index_markdown(entries: Sequence[SchemeEntry] = CATALOG) -> str:
