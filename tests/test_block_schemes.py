@@ -332,15 +332,15 @@ def test_titles_travel_with_a_nested_scheme():
         inner.retitle("nope", "x")
 
 
-def test_render_diagram_writes_the_block_scheme_and_names_a_bad_suffix(tmp_path):
-    from drake_robctl.visualization.diagram_render import render_diagram
+def test_render_block_scheme_writes_the_picture_and_names_a_bad_suffix(tmp_path):
+    from drake_robctl.visualization.block_scheme import render_block_scheme
 
     diagram = _loop().diagram
-    svg = render_diagram(diagram, tmp_path / "loop.svg").read_text()
+    svg = render_block_scheme(diagram, tmp_path / "loop.svg").read_text()
     assert svg == block_scheme_svg(diagram)
-    assert render_diagram(diagram, tmp_path / "loop.png").read_bytes()[:4] == b"\x89PNG"
+    assert render_block_scheme(diagram, tmp_path / "loop.png").read_bytes()[:4] == b"\x89PNG"
     with pytest.raises(ValueError, match=r"\.svg, \.png or \.pdf"):
-        render_diagram(diagram, tmp_path / "loop.gif")
+        render_block_scheme(diagram, tmp_path / "loop.gif")
 
 
 def test_each_discrete_block_shows_its_own_sample_period():
