@@ -296,35 +296,51 @@ def _inverse_dynamics_error(duration):
 def test_sampled_sliding_mode_reduces_the_error_by_the_relay_prediction_not_10x():
     """Measured: at Ts = 1 ms the switching law divides the uncertain-model error of inverse
     dynamics by r = 1 + 2Kd/((Kp + 1) Kp Ts) ≈ 1.25 (the report's ≥ 10× needs Ts ≲ 28 µs);
-    with the boundary layer ε = ρ Ts Q22 by 1.125.  Steady state (the slow mode has τ ≈ 4 s)."""
+    with the relative boundary layer ε = ρ Ts Q22 by 1.125 (the absolute ε = 1e-4 of the
+    experiments is thinner than the relay's own chattering at 1 ms, so it divides by 1.25 too).
+    Steady state (the slow mode has τ ≈ 4 s)."""
     id_error = _inverse_dynamics_error(22.0)
-    for exp_id, expected in (("ch4-sliding-mode-z1", 1.0 + 2 * 20 / (401 * 400 * 1e-3)),
-                             ("ch4-sliding-mode-z1-bl", 1.0 + 20 / (401 * 400 * 1e-3))):
-        m = _study(exp_id, duration=22.0, period=1e-3)
+    relative_layer = {"boundary_layer": 0.0, "boundary_layer_scale": 1.0}
+    for exp_id, expected, over in (
+            ("ch4-sliding-mode-z1", 1.0 + 2 * 20 / (401 * 400 * 1e-3), {}),
+            ("ch4-sliding-mode-z1-bl", 1.0 + 20 / (401 * 400 * 1e-3), relative_layer),
+            ("ch4-sliding-mode-z1-bl", 1.0 + 2 * 20 / (401 * 400 * 1e-3), {})):
+        m = _study(exp_id, duration=22.0, period=1e-3, **over)
         assert m["predicted_error_reduction"] == pytest.approx(expected, rel=1e-6)
         assert id_error / m["final_error_norm"] == pytest.approx(expected, rel=0.03), exp_id
 
 
 def test_sliding_mode_removes_the_uncertain_model_error_at_the_default_period():
     """At the default 20 µs the sampled relay acts like the continuous law: the residual error
-    of inverse dynamics on the uncertain Puma is divided by at least 10 (measured ~40× after
-    a 2 s move and 1 s hold, ~18× after 20 s)."""
+    of inverse dynamics on the uncertain Puma is divided by at least 10 (the median error over
+    the second half of a 1 s hold)."""
     id_error = _inverse_dynamics_error(3.0)
     m = _study("ch4-sliding-mode-z1", duration=3.0)
     assert m["sample_period"] == ch4.DEFAULT_PERIOD and m["predicted_error_reduction"] > 10.0
-    assert id_error / m["final_error_norm"] >= 10.0
+    assert id_error / m["hold_error_median"] >= 10.0
 
 
-def test_p_scale_leaves_the_switching_law_unchanged():
-    """z scales with P = pI, so w = ρ z/‖z‖ (and the ε rule) do not: Z_1 ≡ Z_10."""
-    z1, z10 = (_study(i, duration=2.5, period=1e-3)
+def test_p_scale_changes_the_loop_only_through_an_absolute_boundary_layer():
+    """z scales with P = pI, so w = ρ z/‖z‖ and a layer proportional to it do not: with the
+    relative rule Z_1 ≡ Z_10.  With the experiments' one absolute ε the layer is ten times
+    wider for Z_1's smaller z, a weaker linear law: Z_10 leaves the smaller error (here at
+    1 ms with ε = 1e-2, above one sample's switching step for both, 5e-4 and 5e-3)."""
+    relative = {"boundary_layer": 0.0, "boundary_layer_scale": 1.0}
+    z1, z10 = (_study(i, duration=2.5, period=1e-3, **relative)
                for i in ("ch4-sliding-mode-z1-bl", "ch4-sliding-mode-z10-bl"))
     assert z10["boundary_layer"] == pytest.approx(10 * z1["boundary_layer"])
     assert z10["final_error_norm"] == pytest.approx(z1["final_error_norm"], rel=1e-6)
+    z1, z10 = (_study(i, duration=2.5, period=1e-3, boundary_layer=1e-2)
+               for i in ("ch4-sliding-mode-z1-bl", "ch4-sliding-mode-z10-bl"))
+    assert z1["boundary_layer"] == z10["boundary_layer"] == 1e-2
+    # the layer law is Lipschitz here (ρ Q22/ε = 500 1/s < 2/Ts for Z_10): deterministic;
+    # measured 0.83 (its added damping ρ Q22/ε is 500 1/s against Z_1's 50)
+    assert z10["final_error_norm"] < 0.9 * z1["final_error_norm"]
 
 
 def test_boundary_layer_rule_needs_a_sample_period():
-    params = get_experiment("ch4-sliding-mode-z1-bl").resolve({"period": 0.0, "duration": 0.1})
+    params = get_experiment("ch4-sliding-mode-z1-bl").resolve(
+        {"period": 0.0, "duration": 0.1, "boundary_layer": 0.0, "boundary_layer_scale": 1.0})
     with pytest.raises(ValueError, match="boundary_layer_scale"):
         ch4.sliding_mode_study(params)
 
@@ -362,7 +378,14 @@ def test_chattering_without_boundary_layer_and_smoothing_with_it(short_runs):
           for s in ("z1", "z1-bl", "z10", "z10-bl")}
     tv_id = short_runs["ch3-inverse-dynamics-uncertain"].metrics["torque_total_variation"]
     assert tv["z1"] > 50 * tv_id and tv["z10"] > 50 * tv_id
-    assert tv["z1"] > 5 * tv["z1-bl"] and tv["z10"] > 5 * tv["z10-bl"]
+    # at the short runs' 1 ms the experiments' absolute ε = 1e-4 is thinner than one sample's
+    # switching step (5e-4, 5e-3): inside it the linear law's gain ρQ22/ε exceeds 2/Ts, so it
+    # chatters like the relay (measured: 1.8× the relay's variation); at 20 µs it smooths
+    # (tests/test_sliding_mode_claims.py, the report's full runs)
+    for s in ("z1", "z10"):
+        m = short_runs[f"ch4-sliding-mode-{s}-bl"].metrics
+        assert m["boundary_layer"] < m["switching_band"]
+        assert tv[f"{s}-bl"] > 0.5 * tv[s], s
 
 
 def test_sliding_mode_lyapunov_decreases_outside_the_layer(short_runs):

@@ -13,6 +13,7 @@ MODULES: tuple[str, ...] = (
     "ch2_pd_gravity",
     "ch3_inverse_dynamics",
     "ch4_sliding_mode",
+    "ch4_sample_period",
     "ch5_workspace",
     "ch6_uv_scanning",
     "dob_siso",

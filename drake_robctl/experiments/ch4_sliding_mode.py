@@ -16,28 +16,52 @@ with the cases "Z_1" and "Z_10" read as :math:`P = I` and :math:`P = 10 I`, each
 
 Choices (documented rules, never tuned to a claim)
 --------------------------------------------------
-* **ρ** (``rho = 0``: automatic): :func:`~drake_robctl.controllers.suggest_rho` on the
-  simulated robot against the nominal model, bounding :math:`\lVert\eta\rVert/(1-\alpha)` at
-  every sample of the move and at ``rho_error_samples`` random errors per sample in the box
-  :math:`|\tilde q_i| \le` ``rho_position_error`` (0.01 rad),
-  :math:`|\dot{\tilde q}_i| \le` ``rho_velocity_error`` (0.1 rad/s), times ``rho_margin``
-  (1.2).  The reaching run below starts inside that box.
+* **ρ** = 20 rad/s² (``rho``) for every case: the report's amplitude of w ("the input
+  oscillates between -20 and +20 very quickly", §4.7, Fig. 4.11).  Beside it each run reports
+  ``rho_uncertainty_bound``, the bound :math:`\lVert\eta_0\rVert/(1-\alpha)` of
+  :func:`~drake_robctl.controllers.suggest_rho` on the simulated robot (every sample of the
+  move, ``rho_error_samples`` random errors per sample in the box
+  :math:`|\tilde q_i| \le` ``rho_position_error``, :math:`|\dot{\tilde q}_i| \le`
+  ``rho_velocity_error``; about 1 rad/s²), so ρ = 20 holds the Lyapunov condition
+  ρ ≥ ‖η‖ with a wide margin.  ``rho = 0`` selects ``rho_margin`` × that bound instead.
+* **ε** = 1e-4 (``boundary_layer``), one absolute value for Z_1 and Z_10, as the report's law
+  has one ε.  The report gives no number; 1e-4 is the thinnest layer inside which the sampled
+  linear law does not oscillate for the stiffer case, Z_10, at the sample period below
+  (:math:`\rho T_s \lambda_{max}(Q_{22}) = 20 \cdot 2\cdot10^{-5} \cdot 0.2506 = 1.0\cdot10^{-4}`;
+  inside the layer :math:`w = (\rho/\varepsilon) z` adds the velocity gain
+  :math:`\rho Q_{22}/\varepsilon = 1/T_s`).  Z_1's z is ten times smaller, so the same ε is
+  ten times wider for it: its layer is a weaker linear law (added stiffness
+  :math:`\rho Q_{21}/\varepsilon` = 250 1/s² against 2500 for Z_10), and the two cases
+  differ as the report shows them to.  Without boundary layer the two cases are the same
+  closed loop (w = ρ z/‖z‖ does not change when z is scaled by p): they differ only in
+  round-off.  ``boundary_layer_scale`` κ > 0 selects the older relative rule
+  :math:`\varepsilon = \kappa\rho T_s\lambda_{max}(Q_{22})` instead.
 * **Sampling**: the controller is sampled at ``period`` = 20 µs with a zero-order hold.  The
-  report's law is continuous-time (Simulink); a continuous switching law makes an
-  error-controlled integrator chatter instead of the torque, so the law is sampled, and the
-  period must be short enough for the sampled relay to act like the continuous one (see
-  below: at 1 ms it only adds the stiffness :math:`2k_d/((k_p+1)T_s)` and divides the error by
-  1.25; the ≥ 10× of the continuous law needs :math:`T_s \lesssim` 28 µs).  20 µs is the
-  longest round period inside that bound; ``--set period=1e-3`` shows the 1 ms behaviour.
-* **ε** (``boundary_layer_scale`` κ = 1 in the ``-bl`` experiments, or an explicit
-  ``boundary_layer``): :math:`\varepsilon = \kappa\,\rho\,T_s\,\lambda_{max}(Q_{22})`
-  (:func:`~drake_robctl.analysis.sliding_mode_sampling.switching_band`), the change of z that one sample of the full switching term
-  causes (:math:`\Delta\dot{\tilde q} \approx \rho T_s`, :math:`z \approx Q_{21}\tilde q +
-  Q_{22}\dot{\tilde q}`).  It is twice the ‖z‖ level at which the switching run chatters, and
-  it is the thinnest layer inside which the sampled linear law does not oscillate: inside,
-  :math:`w = (\rho/\varepsilon) z` adds the velocity gain :math:`\rho Q_{22}/\varepsilon =
-  1/T_s` (one sample to cancel a velocity error; the ZOH loop oscillates above 1/Ts and is
-  unstable above 2/Ts).
+  report's law is continuous-time (Simulink) and gives no period; a continuous switching law
+  makes an error-controlled integrator chatter instead of the torque.  20 µs is chosen by
+  convergence: the experiment ``ch4-sliding-mode-sample-period`` runs Z_1 without and Z_10
+  with boundary layer at 1 ms … 10 µs, and at 20 µs the boundary-layer (Lipschitz) law's
+  error is within 5 % of its value at 10 µs.  The pure switching law has no such limit: its
+  sampled error keeps falling with Ts (the relay's equivalent gain is 2/(Ts Q22), see below),
+  so it is judged at the same 20 µs.
+
+Judged on statistics, not on one instant
+----------------------------------------
+A sampled relay amplifies round-off, and w = ρ z/‖z‖ is discontinuous at z = 0.  A run that
+starts exactly on the trajectory has z(0) = 0 to the last bit and w = 0 at first; a start
+1e-12 rad away gets a full ρ = 20 rad/s² along the offset, and the two end in different
+chattering regimes (measured at 20 µs, Z_1: median hold error 2.9e-4 rad from the exact
+start, 9.5e-5–9.6e-5 rad from three starts 1e-12 away).  Which one a run sees is otherwise
+decided by round-off, which is why the error at the last instant differed between machines.
+The runs without boundary layer therefore start ``start_offset`` = 1e-12 rad off the
+trajectory in ``starts`` = 3 seeded random directions, and the claims are judged on
+statistics over the second half of the hold and over the starts: the quartiles of ‖q̃‖
+(``hold_error_median``, the median of the runs' medians; ``hold_error_q25`` /
+``hold_error_q75`` the outer quartiles, ``hold_error_start_spread`` the ratio of the largest
+to the smallest run median), the median over the starts of the torque's total variation over
+the hold and of ‖z‖ over the late hold.  The boundary-layer law is Lipschitz and starts
+exactly on the trajectory.  ``tests/test_sliding_mode_claims.py`` checks that the statistics
+and verdicts do not move between start directions.
 
 What the sampling does to the error
 -----------------------------------
@@ -46,9 +70,14 @@ with :math:`\lVert z \rVert \approx \rho T_s Q_{22}/2` and adds the stiffness
 :math:`2k_d/((k_p + 1) T_s)` to :math:`k_p`, so the residual error of inverse dynamics is only
 divided by :math:`r = 1 + \rho Q_{21}/(\varepsilon_{eff} k_p)`
 (:func:`~drake_robctl.analysis.sliding_mode_sampling.predicted_error_reduction`; 1.25 at
-:math:`T_s` = 1 ms), which the experiments measure.  Since z scales with p,
-:math:`w = \rho z/\lVert z\rVert` and the ε rule are invariant under P = pI: the Z_1 and
-Z_10 runs are the same closed loop (they differ only through round-off in the chattering).
+:math:`T_s` = 1 ms, 13.5 at 20 µs), in steady state.  The sliding surface is slow (time
+constant :math:`(k_p + 1)/k_d \approx 20` s), so during the 6 s hold the error is still
+decaying along it from its value at the end of the move, and the measured reductions differ
+from the steady-state prediction.  The relay holds z only to its chattering band, which
+bounds :math:`\tilde q` only to about :math:`\rho T_s Q_{22}/(2 Q_{21})`: with the report's
+ρ = 20 that is 4e-3 rad for both Z_1 and Z_10, above the error inverse dynamics leaves, so
+the pure switching law needs a shorter period than the layer law to remove the error
+(``ch4-sliding-mode-sample-period``).
 
 Lyapunov function: a *reaching run* of ``reaching_duration`` starts on the trajectory with
 the velocity error :math:`\dot{\tilde q}_i(0) =` ``reaching_velocity_error``; V = ξᵀQξ (the
@@ -83,37 +112,65 @@ from .registry import (MAX_SAMPLES, MAX_SIMULATED_TIME, Claim, ClaimResult, Para
                        register_claim)
 from .skeleton import define_experiment
 
-__all__ = ["design_rho", "sliding_mode_study", "sliding_mode_metrics", "SLIDING_MODE_CASES",
-           "DEFAULT_PERIOD"]
+__all__ = [
+    "DEFAULT_BOUNDARY_LAYER",
+    "DEFAULT_PERIOD",
+    "DEFAULT_RHO",
+    "SLIDING_MODE_CASES",
+    "design_rho",
+    "hold_error_statistics",
+    "rho_uncertainty_bound",
+    "sliding_mode_metrics",
+    "sliding_mode_study",
+    "start_offsets",
+]
 
-#: Default controller sample period (s): short enough for the sampled relay to act like the
-#: report's continuous-time law (the error reduction bound r above exceeds 10).
+#: Default controller sample period (s), chosen by convergence
+#: (``ch4-sliding-mode-sample-period``).
 DEFAULT_PERIOD = 2e-5
+#: Robust gain ρ (rad/s²): the report's ±20 amplitude of w (001 §4.7, Fig. 4.11).
+DEFAULT_RHO = 20.0
+#: Boundary layer ε on ‖z‖, one absolute value for Z_1 and Z_10 (module docstring).
+DEFAULT_BOUNDARY_LAYER = 1e-4
 
-#: id suffix -> (P scale, boundary_layer_scale κ, report section, report figures).
+#: id suffix -> (P scale, boundary layer ε, report section, report figures).
 SLIDING_MODE_CASES: dict[str, tuple[float, float, str, tuple[str, str, str]]] = {
     "z1": (1.0, 0.0, "§4.5 (Z_1 without boundary layer)", ("Fig. 4.3", "Fig. 4.4", "Fig. 4.5")),
-    "z1-bl": (1.0, 1.0, "§4.6 (Z_1 with boundary layer)", ("Fig. 4.6", "Fig. 4.7", "Fig. 4.8")),
+    "z1-bl": (1.0, DEFAULT_BOUNDARY_LAYER, "§4.6 (Z_1 with boundary layer)",
+              ("Fig. 4.6", "Fig. 4.7", "Fig. 4.8")),
     "z10": (10.0, 0.0, "§4.7 (Z_10 without boundary layer)", ("Fig. 4.9", "Fig. 4.10", "Fig. 4.11")),
-    "z10-bl": (10.0, 1.0, "§4.8 (Z_10 with boundary layer)", ("Fig. 4.12", "Fig. 4.13", "Fig. 4.14")),
+    "z10-bl": (10.0, DEFAULT_BOUNDARY_LAYER, "§4.8 (Z_10 with boundary layer)",
+               ("Fig. 4.12", "Fig. 4.13", "Fig. 4.14")),
 }
 
 
-def design_rho(params: dict, traj, model_plant, plant) -> float:
-    """ρ of an experiment: ``params["rho"]`` if > 0, else the documented suggest_rho rule."""
-    if params["rho"] > 0.0:
-        return float(params["rho"])
+def rho_uncertainty_bound(params: dict, traj, model_plant, plant) -> float:
+    r"""The Lyapunov bound :math:`\max \lVert\eta_0\rVert/(1-\alpha)` of an experiment's move.
+
+    :func:`~drake_robctl.controllers.suggest_rho` with margin 1 on the simulated robot against
+    the nominal model, over the move and the error box of ``rho_position_error``,
+    ``rho_velocity_error`` (``rho_error_samples`` errors per sample).
+    """
     return suggest_rho(model_plant, plant, traj.q, traj.qd, traj.qdd, kp=params["kp"],
                        kd=params["kd"], position_error=params["rho_position_error"],
                        velocity_error=params["rho_velocity_error"],
-                       num_error_samples=params["rho_error_samples"], margin=params["rho_margin"])
+                       num_error_samples=params["rho_error_samples"], margin=1.0)
+
+
+def design_rho(params: dict, bound: float) -> float:
+    """ρ of an experiment: ``params["rho"]`` if > 0, else ``rho_margin`` × ``bound``."""
+    if params["rho"] > 0.0:
+        return float(params["rho"])
+    return params["rho_margin"] * bound
 
 
 def _boundary_layer(params: dict, rho: float, Q: np.ndarray) -> float:
-    if params["boundary_layer"] > 0.0:
-        return float(params["boundary_layer"])
     if params["boundary_layer_scale"] == 0.0:
-        return 0.0
+        return float(params["boundary_layer"])
+    if params["boundary_layer"] > 0.0:
+        raise ValueError("give boundary_layer or boundary_layer_scale, not both (boundary_layer="
+                         f"{params['boundary_layer']:g}, boundary_layer_scale="
+                         f"{params['boundary_layer_scale']:g})")
     if params["period"] == 0.0:
         raise ValueError("boundary_layer_scale needs a sampled controller (period > 0); give "
                          "boundary_layer explicitly for a continuous law")
@@ -126,7 +183,9 @@ def sliding_mode_study(params: dict) -> dict:
     Returns
     -------
     dict
-        ``scheme``, ``trajectory``, ``rho``, ``boundary_layer``, ``Q``, ``band`` (the
+        ``scheme``, ``trajectory``, ``runs`` (one per start of :func:`start_offsets`; ``run``
+        is the first), ``rho``, ``rho_bound`` (:func:`rho_uncertainty_bound`),
+        ``boundary_layer``, ``Q``, ``band`` (the
         switching band), ``threshold`` (the layer θ of the Lyapunov check), ``run`` and
         ``reaching`` (the :func:`~drake_robctl.schemes.joint_space.joint_signals` of the two
         runs; ``reaching`` is None when ``reaching_velocity_error`` is 0).
@@ -136,45 +195,97 @@ def sliding_mode_study(params: dict) -> dict:
     n = traj.n
     Q = sliding_mode_lyapunov_matrix(params["kp"] * np.eye(n), params["kd"] * np.eye(n),
                                      params["P"] * np.eye(2 * n))
-    rho = design_rho(params, traj, make_puma560_plant(),
-                     make_puma560_plant(perturbation=perturbation))
+    bound = rho_uncertainty_bound(params, traj, make_puma560_plant(),
+                                  make_puma560_plant(perturbation=perturbation))
+    rho = design_rho(params, bound)
     eps = _boundary_layer(params, rho, Q)
     scheme = sliding_mode_loop(
         traj, params["kp"], params["kd"], rho=rho, P=params["P"], boundary_layer=eps,
         perturbation=perturbation, period=params["period"], log_period=params["log_period"])
     settings = SimulationSettings(accuracy=params["accuracy"])
-    run = joint_signals(simulate_scheme(scheme, params["duration"], settings=settings))
+    q0, v0, _ = traj.sample(0.0)
+    runs = []
+    for offset in start_offsets(params, n):
+        start = None if not offset.any() else initial_context(scheme, np.concatenate([q0 + offset, v0]))
+        runs.append(joint_signals(simulate_scheme(scheme, params["duration"], context=start,
+                                                  settings=settings)))
     band = switching_band(rho, params["period"], Q)
     reaching = None
     if params["reaching_velocity_error"] > 0.0:
-        q0, v0, _ = traj.sample(0.0)
         x0 = np.concatenate([q0, v0 - params["reaching_velocity_error"]])   # q̃̇(0) = e_v
         reaching = joint_signals(simulate_scheme(scheme, params["reaching_duration"],
                                                  context=initial_context(scheme, x0),
                                                  settings=settings))
-    return {"scheme": scheme, "trajectory": traj, "rho": rho, "boundary_layer": eps, "Q": Q,
-            "band": band, "threshold": max(eps, band), "run": run, "reaching": reaching}
+    return {"scheme": scheme, "trajectory": traj, "rho": rho, "rho_bound": bound,
+            "boundary_layer": eps, "Q": Q, "band": band, "threshold": max(eps, band), "run": runs[0], "runs": runs,
+            "reaching": reaching}
+
+
+def start_offsets(params: dict, n: int) -> list[np.ndarray]:
+    """Initial position offsets q(0) − q_d(0) (rad) of an experiment's tracking runs.
+
+    ``starts`` offsets of norm ``start_offset`` in directions drawn uniformly on the sphere
+    (seeded with ``start_seed``); one zero offset when ``start_offset`` is 0.  The relay
+    w = ρ z/‖z‖ is discontinuous at z = 0: from the exact start (z(0) = 0 to the last bit) its
+    first action is w = 0, from any start off it a full ρ along the offset, and which of the
+    two a run sees is otherwise decided by round-off.
+    """
+    if params["start_offset"] == 0.0:
+        return [np.zeros(n)]
+    rng = np.random.default_rng(int(params["start_seed"]))
+    directions = rng.standard_normal((int(params["starts"]), n))
+    return [params["start_offset"] * d / np.linalg.norm(d) for d in directions]
+
+
+def hold_error_statistics(t, q_desired, q, hold_start: float) -> dict:
+    r"""Median and quartiles of ‖q̃(t)‖ over the second half of the hold (rad).
+
+    The window is :math:`t \ge t_h + (t_{end} - t_h)/2`, :math:`t_h` the end of the move; a
+    statistic over it, unlike the error at the last instant, does not follow the round-off
+    that a sampled relay amplifies.  NaN when the run has no hold.
+    """
+    t = np.asarray(t)
+    late = t >= hold_start + 0.5 * (t[-1] - hold_start)
+    if t[-1] <= hold_start or not late.any():
+        return dict.fromkeys(("hold_error_median", "hold_error_q25", "hold_error_q75"), float("nan"))
+    e = np.linalg.norm(np.asarray(q_desired)[late] - np.asarray(q)[late], axis=1)
+    q25, q50, q75 = np.percentile(e, [25.0, 50.0, 75.0])
+    return {"hold_error_median": float(q50), "hold_error_q25": float(q25),
+            "hold_error_q75": float(q75)}
 
 
 def sliding_mode_metrics(res: dict, params: dict) -> dict:
-    """Tracking metrics, the chattering during the hold, the predicted error reduction and
-    the Lyapunov check of the reaching run."""
+    """Tracking metrics, the error and chattering statistics over the hold, the predicted error
+    reduction and the Lyapunov check of the reaching run."""
     run, traj, rho, eps = res["run"], res["trajectory"], res["rho"], res["boundary_layer"]
     t = run["t"]
     metrics = tracking_metrics(t, run["q_desired"], run["q"], run["actuation"])
     hold = t >= traj.end_time
     late = t >= traj.end_time + 0.5 * (t[-1] - traj.end_time)
-    z_norm = np.linalg.norm(run["sliding_variable"], axis=1)
+    per_run = [hold_error_statistics(t, r["q_desired"], r["q"], traj.end_time)
+               | {"tv": (torque_total_variation(t[hold], r["actuation"][hold])
+                         if hold.sum() > 1 else float("nan")),
+                  "z": (float(np.median(np.linalg.norm(r["sliding_variable"][late], axis=1)))
+                        if late.any() else float("nan"))}
+               for r in res["runs"]]
+    medians = [s["hold_error_median"] for s in per_run]
+    metrics |= {   # over the window and the starts: median of the medians, outer quartiles
+        "hold_error_median": float(np.median(medians)),
+        "hold_error_q25": float(min(s["hold_error_q25"] for s in per_run)),
+        "hold_error_q75": float(max(s["hold_error_q75"] for s in per_run)),
+        "hold_error_start_spread": float(max(medians) / min(medians)),
+        "starts": len(per_run),
+    }
     metrics |= {
         "rho": rho,
+        "rho_uncertainty_bound": res["rho_bound"],
         "sample_period": params["period"],
         "boundary_layer": eps,
         "switching_band": res["band"],
         "predicted_error_reduction": predicted_error_reduction(params["kp"], res["Q"], rho,
                                                                params["period"], eps),
-        "sliding_variable_hold_level": float(np.median(z_norm[late])) if late.any() else float("nan"),
-        "torque_total_variation_hold": (torque_total_variation(t[hold], run["actuation"][hold])
-                                        if hold.sum() > 1 else float("nan")),
+        "sliding_variable_hold_level": float(np.median([s["z"] for s in per_run])),
+        "torque_total_variation_hold": float(np.median([s["tv"] for s in per_run])),
     }
     threshold = res["threshold"]
     metrics |= {"lyapunov_layer_threshold": threshold, "lyapunov_increase_outside_layer": float("nan"),
@@ -243,26 +354,40 @@ def _record(res: dict, params: dict, ctx) -> None:
     record_tracking(ctx, res["run"], params, **extra)
 
 
+_HOLD_METRICS = ("hold_error_median", "hold_error_q25", "hold_error_q75",
+                 "hold_error_start_spread", "starts")
+_HOLD_UNITS = {"rho": "rad/s²", "rho_uncertainty_bound": "rad/s²",
+               "torque_total_variation_hold": "N·m/s"} | dict.fromkeys(_HOLD_METRICS[:3], "rad")
+
+
 def _experiment(suffix: str):
-    p_scale, kappa, section, figures = SLIDING_MODE_CASES[suffix]
+    p_scale, epsilon, section, figures = SLIDING_MODE_CASES[suffix]
     label = section.split("(")[1].rstrip(")")
     # 8 s: the 2 s move and a 6 s hold; at 20 µs the error settles within ~1 s of the hold
     parameters = move_parameters(duration=8.0, link2_mass_scale=1.2, link2_inertia_scale=1.3,
                                  period=DEFAULT_PERIOD) + (
         Parameter("P", p_scale, "", "Lyapunov right-hand side P = P·I (the report's Z_1 / Z_10)",
                   low=1e-9),
-        Parameter("rho", 0.0, "rad/s²", "robust gain ρ (0: suggest_rho rule)", low=0.0),
-        Parameter("rho_margin", 1.2, "", "safety factor of the ρ rule", low=1.0),
+        Parameter("rho", DEFAULT_RHO, "rad/s²", "robust gain ρ (the report's ±20; 0: "
+                  "rho_margin × the suggest_rho bound)", low=0.0),
+        Parameter("rho_margin", 1.2, "", "safety factor of the ρ rule (rho = 0)", low=1.0),
         Parameter("rho_position_error", 0.01, "rad", "half-width of the position-error box of "
                   "the ρ rule", low=0.0),
         Parameter("rho_velocity_error", 0.1, "rad/s", "half-width of the velocity-error box of "
                   "the ρ rule", low=0.0),
         Parameter("rho_error_samples", 10, "", "random errors per trajectory sample (ρ rule)",
                   low=0, high=MAX_SAMPLES),
-        Parameter("boundary_layer", 0.0, "rad·s", "explicit boundary layer ε on ‖z‖ (0: use "
-                  "boundary_layer_scale)", low=0.0),
-        Parameter("boundary_layer_scale", kappa, "", "ε = scale·ρ·Ts·λmax(Q22) (0 with "
-                  "boundary_layer 0: pure switching)", low=0.0),
+        Parameter("boundary_layer", epsilon, "rad·s", "boundary layer ε on ‖z‖, one absolute "
+                  "value for Z_1 and Z_10 (0: pure switching)", low=0.0),
+        Parameter("boundary_layer_scale", 0.0, "", "> 0: ε = scale·ρ·Ts·λmax(Q22) instead of "
+                  "boundary_layer (the older relative rule)", low=0.0),
+        Parameter("start_offset", 0.0 if epsilon > 0.0 else 1e-12, "rad", "norm of q(0) − "
+                  "q_d(0) of the tracking runs (0: the exact start; the relay is discontinuous "
+                  "at z = 0, so its runs start 1e-12 off, in seeded random directions)",
+                  low=0.0, high=0.1),
+        Parameter("starts", 1 if epsilon > 0.0 else 3, "", "tracking runs, one per start "
+                  "direction (the metrics of the hold are statistics over them)", low=1, high=50),
+        Parameter("start_seed", 0, "", "seed of the start directions", low=0, high=2**31 - 1),
         Parameter("reaching_velocity_error", 0.1, "rad/s", "initial velocity error of the "
                   "reaching run (0: no reaching run)", low=0.0),
         Parameter("reaching_duration", 0.5, "s", "length of the reaching run",
@@ -274,16 +399,19 @@ def _experiment(suffix: str):
         source=f"001 {section}",
         description=("Inverse dynamics on the nominal model plus the robust term "
                      "w = ρ z/max(‖z‖, ε), z = DᵀQξ, P = p·I, driving the uncertain Puma (link 2 "
-                     "+20 % mass, +30 % inertia) along the chapter 3 jtraj; ρ by suggest_rho, "
-                     "ε = κ ρ Ts λmax(Q22), controller sampled at 20 µs; a reaching run from a "
-                     "velocity error checks that V = ξᵀQξ decreases outside the layer."),
+                     "+20 % mass, +30 % inertia) along the chapter 3 jtraj; ρ = 20 rad/s² (the "
+                     "report's ±20), one absolute ε = 1e-4 for Z_1 and Z_10 (0 without boundary "
+                     "layer), controller sampled at 20 µs (chosen by convergence); the error is "
+                     "judged by its quartiles over the second half of the hold; a reaching run from "
+                     "a velocity error checks that V = ξᵀQξ decreases outside the layer."),
         parameters=parameters, study=sliding_mode_study, measure=sliding_mode_metrics,
         figures=lambda res, params, ctx: _plot(ctx, res, label, figures), record=_record,
         schemes=("sliding_mode", "sliding_mode_compensation"),
-        metric_units=JOINT_METRIC_UNITS | {"rho": "rad/s²", "torque_total_variation_hold": "N·m/s"},
-        metrics=JOINT_METRICS + ("rho", "boundary_layer", "switching_band",
-                                 "predicted_error_reduction", "torque_total_variation_hold",
-                                 "lyapunov_increase_outside_layer"))
+        metric_units=JOINT_METRIC_UNITS | _HOLD_UNITS,
+        metrics=JOINT_METRICS + _HOLD_METRICS + (
+            "rho", "rho_uncertainty_bound", "boundary_layer", "switching_band",
+            "predicted_error_reduction", "sliding_variable_hold_level",
+            "torque_total_variation_hold", "lyapunov_increase_outside_layer"))
 
 
 for _suffix in SLIDING_MODE_CASES:
@@ -294,43 +422,78 @@ _SMC_IDS = tuple(f"ch4-sliding-mode-{s}" for s in SLIDING_MODE_CASES)
 
 def _judge_error(m) -> ClaimResult:
     id_error = m["ch3-inverse-dynamics-uncertain"]["final_error_norm"]
-    ratios = {s: id_error / m[f"ch4-sliding-mode-{s}"]["final_error_norm"] for s in SLIDING_MODE_CASES}
-    pred = {s: m[f"ch4-sliding-mode-{s}"]["predicted_error_reduction"] for s in SLIDING_MODE_CASES}
+    runs = {s: m[f"ch4-sliding-mode-{s}"] for s in SLIDING_MODE_CASES}
+    # judged on the upper quartile over the late hold and the starts: the error must stay
+    # 10× below inverse dynamics for three quarters of the window in every start
+    ratio = {s: id_error / r["hold_error_q75"] for s, r in runs.items()}
+    parts = []
+    for s, r in runs.items():
+        part = (f"{s} {ratio[s]:.3g}× (median {id_error / r['hold_error_median']:.3g}×, best "
+                f"quartile {id_error / r['hold_error_q25']:.3g}×")
+        if r["starts"] > 1:
+            part += f"; run medians over {r['starts']:.0f} starts spread {r['hold_error_start_spread']:.3g}×"
+        part += f"; steady-state prediction {r['predicted_error_reduction']:.3g}×)"
+        if r["boundary_layer"] == 0.0 and ratio[s] < 10.0:
+            part += (" [the sampled relay holds ‖z‖ only within its chattering band "
+                     f"{0.5 * r['switching_band']:.2g}, where round-off decides the error; it "
+                     "falls as Ts does (ch4-sliding-mode-sample-period)]")
+        if r["boundary_layer"] > 0.0 and ratio[s] < 10.0:
+            # r − 1 = ρ Q21/(ε kp): the layer that would predict 10× in steady state
+            need = r["boundary_layer"] * (r["predicted_error_reduction"] - 1.0) / 9.0
+            part += (f" [ε = {r['boundary_layer']:.3g} is a linear law too weak for 10×: the "
+                     f"steady-state 10× needs ε ≤ {need:.2g}, where the sampled law oscillates "
+                     f"(one sample's switching step is {r['switching_band']:.2g})]")
+        parts.append(part)
+    z1 = runs["z1"]
     return ClaimResult(
-        f"final error norm: inverse dynamics {id_error:.3g} rad; reduction by sliding mode "
-        + ", ".join(f"{s} {ratios[s]:.3g}× (predicted {pred[s]:.3g}×)" for s in SLIDING_MODE_CASES)
-        + f"; ρ = {m['ch4-sliding-mode-z1']['rho']:.3g} rad/s², "
-          f"Ts = {m['ch4-sliding-mode-z1']['sample_period'] * 1e6:.3g} µs",
-        ratios["z1"] >= 10.0 and ratios["z10"] >= 10.0)
+        f"inverse dynamics leaves {id_error:.3g} rad; sliding mode divides it (upper quartile "
+        "of ‖q̃‖ over the second half of the hold and the starts) by " + "; ".join(parts)
+        + f"; ρ = {z1['rho']:.3g} rad/s² (bound of ‖η‖ along the move "
+          f"{z1['rho_uncertainty_bound']:.3g}), Ts = {z1['sample_period'] * 1e6:.3g} µs",
+        all(v >= 10.0 for v in ratio.values()))
 
 
 register_claim(Claim(
     id="ch4-sliding-mode-removes-error", source="001 ch. 4",
-    text="sliding mode on the uncertain model removes the residual error of inverse dynamics "
-         "(final error ≥ 10× smaller than inverse dynamics on the same robot)",
-    paper_value="the error goes to zero with the robust term (Figs. 4.4, 4.7, 4.10, 4.13)",
+    text="sliding mode on the uncertain model removes the residual error of inverse dynamics: "
+         "‖q̃‖ ≥ 10× below inverse dynamics on the same robot for three quarters of the second "
+         "half of the hold (its upper quartile; the runs without boundary layer start 1e-12 rad "
+         "off the trajectory in three directions and the quartile is over all of them), for "
+         "Z_1 and Z_10 with and without boundary layer.  The report prints no error values "
+         "and no ε; our reading: ρ = 20 (its ±20) and one absolute ε = 1e-4 for both cases, "
+         "the controller sampled at 20 µs (chosen by convergence).  Without boundary layer "
+         "Z_1 and Z_10 are the same loop (w = ρz/‖z‖ ignores the scale of z); with it, Z_1's "
+         "layer is ten times wider relative to its z, a weaker linear law",
+    paper_value="\"in steady state ξ = ξ̇ = 0 then q̃ = q̃̇ = 0\" (§4.1); error plots Figs. 4.4, "
+                "4.7, 4.10, 4.13",
     experiments=("ch3-inverse-dynamics-uncertain",) + _SMC_IDS, evaluate=_judge_error))
 
 
 def _judge_chattering(m) -> ClaimResult:
-    tv = {s: m[f"ch4-sliding-mode-{s}"]["torque_total_variation"] for s in SLIDING_MODE_CASES}
-    tv_id = m["ch3-inverse-dynamics-uncertain"]["torque_total_variation"]
-    r1, r10 = tv["z1"] / tv["z1-bl"], tv["z10"] / tv["z10-bl"]
+    runs = {s: m[f"ch4-sliding-mode-{s}"] for s in SLIDING_MODE_CASES}
+    tv = {s: r["torque_total_variation_hold"] for s, r in runs.items()}
+    smooth = {p: tv[p] / tv[f"{p}-bl"] for p in ("z1", "z10")}
+    # the sampled relay's signature: ‖z‖ chatters at half of one sample's switching step
+    level = {p: runs[p]["sliding_variable_hold_level"] / (0.5 * runs[p]["switching_band"])
+             for p in ("z1", "z10")}
     return ClaimResult(
-        "torque total variation (N·m/s): "
+        "torque total variation over the hold (N·m/s): "
         + ", ".join(f"{s} {v:.4g}" for s, v in tv.items())
-        + f" (inverse dynamics {tv_id:.3g}); boundary layer divides it by {r1:.3g} (Z_1) and "
-          f"{r10:.3g} (Z_10)",
-        r1 >= 5.0 and r10 >= 5.0 and tv["z1"] > 10.0 * tv_id and tv["z10"] > 10.0 * tv_id)
+        + f"; the boundary layer divides it by {smooth['z1']:.3g} (Z_1) and {smooth['z10']:.3g} "
+          "(Z_10); without it the median ‖z‖ over the hold is "
+        + ", ".join(f"{level[p]:.3g}× (Z_{p[1:]})" for p in level)
+        + " half a sample's switching step ρTsλmax(Q22)/2, the chattering relay",
+        all(v >= 5.0 for v in smooth.values()) and all(0.25 <= v <= 4.0 for v in level.values()))
 
 
 register_claim(Claim(
     id="ch4-boundary-layer-smooths-chattering", source="001 ch. 4",
-    text="without boundary layer the torque chatters; the boundary layer smooths it (torque total "
-         "variation ≥ 5× smaller)",
+    text="without boundary layer the control chatters (‖z‖ held at the relay's chattering "
+         "level, ρTsλmax(Q22)/2 within a factor 4); the boundary layer smooths it (torque total "
+         "variation over the hold ≥ 5× smaller), for Z_1 and for Z_10",
     paper_value="w switches between ±ρ (±20) very quickly without boundary layer; smooth with it "
                 "(Figs. 4.5, 4.8, 4.11, 4.14)",
-    experiments=("ch3-inverse-dynamics-uncertain",) + _SMC_IDS, evaluate=_judge_chattering))
+    experiments=_SMC_IDS, evaluate=_judge_chattering))
 
 
 def _judge_lyapunov(m) -> ClaimResult:

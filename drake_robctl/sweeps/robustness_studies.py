@@ -22,7 +22,8 @@ from .studies import Arm, Study, register_study
 __all__ = ["ROBUST_LINK2", "ROBUST_DOB", "summarize_study"]
 
 _SHORT_MOVE = {"duration": 2.5}
-_NO_REACHING = {"reaching_velocity_error": 0.0}
+# one start per run (the switching law's 1e-12 offset kept): the 200 samples are the statistics
+_NO_REACHING = {"reaching_velocity_error": 0.0, "starts": 1}
 
 ROBUST_LINK2 = register_study(Study(
     id="robust-link2",
