@@ -100,10 +100,16 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
-from pydrake.systems.controllers import InverseDynamicsController as DrakeInverseDynamicsController
+from pydrake.systems.controllers import (
+    InverseDynamicsController as DrakeInverseDynamicsController,
+)
 
 from drake_robctl.planners import jtraj
-from drake_robctl.plants.puma560 import (UNCERTAIN_PUMA, make_puma560_plant, perturbed_links)
+from drake_robctl.plants.puma560 import (
+    UNCERTAIN_PUMA,
+    make_puma560_plant,
+    perturbed_links,
+)
 from drake_robctl.schemes.joint_space import inverse_dynamics_loop, joint_control_loop
 from drake_robctl.simulation import SimulationSettings
 
@@ -272,9 +278,9 @@ class RTBVariant:
             q_d, v_d, a_d = desired(t)
             return nominal.rne(q, qd, a_d + KD * (v_d - qd) + KP * (q_d - q))
 
-        solver_args = dict(rtol=regime.rk45_rtol if rtol is None else rtol,
-                           atol=regime.rk45_atol if atol is None else atol,
-                           max_step=regime.step_cap(duration))
+        solver_args = {"rtol": regime.rk45_rtol if rtol is None else rtol,
+                       "atol": regime.rk45_atol if atol is None else atol,
+                       "max_step": regime.step_cap(duration)}
         gc.collect()
         wall0, cpu0 = time.perf_counter(), time.thread_time()
         out = self.uncertain.fdyn(duration, Q_INIT, computed_torque, solver=solver,
@@ -328,7 +334,7 @@ class BdsimVariant:
         gc.collect()
         wall0, cpu0 = time.perf_counter(), time.thread_time()
         out = self.sim.run(self.bd, duration, solver="RK45", max_step=regime.step_cap(duration),
-                           solver_args=dict(rtol=regime.rk45_rtol, atol=regime.rk45_atol))
+                           solver_args={"rtol": regime.rk45_rtol, "atol": regime.rk45_atol})
         cpu, wall = time.thread_time() - cpu0, time.perf_counter() - wall0
         return Run(wall, cpu, int(out.stats.ydot_calls), desired(duration)[0] - out.x[-1, :N])
 
@@ -365,7 +371,7 @@ def build_variants(names, duration: float) -> dict:
                 variants[name] = BdsimVariant(duration)
         except ImportError as error:
             print(f"skipped {name}: {error} (pip install -e '.[bench]')")
-        except Exception as error:      # a peer that fails at start-up (e.g. wrong versions)
+        except Exception as error:  # noqa: BLE001 -- a peer failing at start-up (wrong versions)
             print(f"skipped {name}: {type(error).__name__}: {str(error).splitlines()[0]}")
     return variants
 
