@@ -113,7 +113,7 @@ def _plot(res: dict, params: dict, ctx) -> None:
         low = np.array([res["id_error"] / m["hold_error_q75"] for m in runs])
         high = np.array([res["id_error"] / m["hold_error_q25"] for m in runs])
         line, = ax.loglog(periods * 1e6, median, marker=marker, label=f"{case}: measured (median, "
-                          "quartiles over the hold)")
+                          "quartiles over the late hold; one start)")
         ax.fill_between(periods * 1e6, low, high, color=line.get_color(), alpha=0.2)
         m0 = runs[0]
         pred = [predicted_error_reduction(res["kp"][case], res["Q"][case], m0["rho"], T,

@@ -51,8 +51,11 @@ A sampled relay amplifies round-off, and w = ρ z/‖z‖ is discontinuous at z 
 starts exactly on the trajectory has z(0) = 0 to the last bit and w = 0 at first; a start
 1e-12 rad away gets a full ρ = 20 rad/s² along the offset, and the two end in different
 chattering regimes (measured at 20 µs, Z_1: median hold error 2.9e-4 rad from the exact
-start, 9.5e-5–9.6e-5 rad from three starts 1e-12 away).  Which one a run sees is otherwise
-decided by round-off, which is why the error at the last instant differed between machines.
+start, 9.5e-5 rad from starts 1e-12 rad away along ±(1, …, 1)).  Off the exact start the error
+still depends on the direction: the run medians of starts in random directions spread by
+2.2× over three directions and 5.5× over five, while ‖z‖ stays at the relay's chattering level.
+Which run a machine computes is otherwise decided by round-off, which is why the error at the
+last instant differed between machines.
 The runs without boundary layer therefore start ``start_offset`` = 1e-12 rad off the
 trajectory in ``starts`` = 3 seeded random directions, and the claims are judged on
 statistics over the second half of the hold and over the starts: the quartiles of ‖q̃‖
