@@ -83,7 +83,12 @@ def _judge_dob(tables) -> ClaimResult:
 STUDY_CLAIMS = (
     Claim(id="robust-link2", source="001 ch. 3-4 (study)",
           text="over ±50 % link-2 mass/inertia errors, sliding mode keeps the final error ≥ 10× "
-               "below inverse dynamics (95th percentile), with and without boundary layer",
+               "below inverse dynamics (95th percentile over the 200 samples, a statistic over "
+               "perturbed robots that the relay's round-off does not decide), with and without "
+               "boundary layer.  The arms are the Z_1 experiments as we read the report: ρ = 20 "
+               "and one absolute ε = 1e-4, whose layer is a weak linear law for Z_1's small z "
+               "(steady-state reduction 1.6× on the nominal uncertain robot; see "
+               "ch4-sliding-mode-removes-error)",
           paper_value="(robustness argument of ch. 4)", experiments=("robust-link2",),
           evaluate=_judge_link2),
     Claim(id="robust-dob", source="003 (study)",
