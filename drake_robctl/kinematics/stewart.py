@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.linalg.lapack import dgetrf as _getrf, dgetrs as _getrs
+from scipy.linalg.lapack import dgesv as _gesv
 
 from drake_robctl.validation import as_vector, check_positive
 
@@ -177,6 +177,19 @@ class StewartGeometry:
     def _fk_arrays(self):
         return (np.ascontiguousarray(self.payload_points[:, :2]),
                 np.ascontiguousarray(self.base_points))
+
+    @cached_property
+    def _fk_features(self):
+        # (10, 6): per leg the monomials (1, px, py, bx, by, px bx, px by, py bx, py by,
+        # px²+py²+bx²+by²) of the attachment-point coordinates, in which q_i, the rows of
+        # the Newton Jacobian and |q_i|² are linear (see _fk_eval); stored transposed so that
+        # C^T @ F^T is (7, 6) with the Jacobian's transpose as its first six rows.
+        P, B = self.payload_points, self.base_points
+        px, py, bx, by = P[:, 0], P[:, 1], B[:, 0], B[:, 1]
+        F = np.vstack([np.ones(6), px, py, bx, by, px * bx, px * by, py * bx, py * by,
+                       px * px + py * py + bx * bx + by * by])
+        F.setflags(write=False)
+        return F
 
     @cached_property
     def payload_points(self) -> np.ndarray:
@@ -403,14 +416,15 @@ def forward_kinematics(lengths, guess, geometry: StewartGeometry = SPBM_GEOMETRY
                        max_iter: int = 50) -> FKResult:
     """Pose from leg lengths by the paper's Newton-Raphson algorithm (§3.2, steps 1-7).
 
-    Each iteration evaluates :math:`f(a)` and :math:`A = \\partial f/\\partial a` with
-    :func:`fk_residual_and_jacobian`, stops if :math:`\\sum|f_i| <` ``tol_residual``, solves
+    Each iteration evaluates :math:`f(a)` and :math:`A = \\partial f/\\partial a` (the
+    quantities of :func:`fk_residual_and_jacobian`, computed as one small matrix product,
+    see :func:`_newton_raphson`), stops if :math:`\\sum|f_i| <` ``tol_residual``, solves
 
     .. math:: A\\,\\delta a = -f(a)
 
-    by LU decomposition (LAPACK ``getrf``/``getrs`` through ``scipy.linalg.lapack``, the
-    routines behind ``scipy.linalg.lu_factor``/``lu_solve``, without their per-call checks),
-    updates
+    by LU decomposition with partial pivoting (LAPACK ``gesv`` through
+    ``scipy.linalg.lapack``, the routine behind ``scipy.linalg.solve``, without its per-call
+    checks), updates
     :math:`a \\leftarrow a + \\delta a` and stops if :math:`\\sum|\\delta a_j| <` ``tol_step``.
 
     Parameters
@@ -431,48 +445,144 @@ def forward_kinematics(lengths, guess, geometry: StewartGeometry = SPBM_GEOMETRY
     -------
     FKResult
     """
-    l = as_vector("lengths", lengths, 6)
-    if np.any(l <= 0.0):
-        raise ValueError(f"lengths must be > 0, got {l!r}")
-    a = as_vector("guess", guess, 6).copy()
-    check_positive("tol_residual", tol_residual)
-    check_positive("tol_step", tol_step)
+    if not (type(lengths) is np.ndarray and lengths.shape == (6,)
+            and lengths.dtype == np.float64 and all(0.0 < v < math.inf for v in lengths.tolist())):
+        # the general checks (and their messages) unless lengths is a finite positive
+        # float (6,) array, the real-time case
+        lengths = as_vector("lengths", lengths, 6)
+        if np.any(lengths <= 0.0):
+            raise ValueError(f"lengths must be > 0, got {lengths!r}")
+    if (type(guess) is np.ndarray and guess.shape == (6,) and guess.dtype == np.float64
+            and math.isfinite(sum(guess.tolist()))):
+        a = guess.copy()
+    else:
+        a = as_vector("guess", guess, 6).copy()
+    if not (type(tol_residual) is float and 0.0 < tol_residual < math.inf):
+        check_positive("tol_residual", tol_residual)
+    if not (type(tol_step) is float and 0.0 < tol_step < math.inf):
+        check_positive("tol_step", tol_step)
     if int(max_iter) < 1:
         raise ValueError(f"max_iter must be >= 1, got {max_iter!r}")
-    a, iterations, converged, residual = _newton_raphson(l, a, geometry, tol_residual,
+    a, iterations, converged, residual = _newton_raphson(lengths, a, geometry, tol_residual,
                                                          tol_step, int(max_iter))
     a.setflags(write=False)
     return FKResult(pose=a, iterations=iterations, converged=converged, residual=residual)
 
 
+def _fk_coefficients(a):
+    """Pose-dependent coefficients of the FK residual and Jacobian in the leg monomials.
+
+    With :math:`r_0, r_1` the first two columns of R (:math:`p_{iz} = 0`) and the rotation
+    axes :math:`u_1 = e_z`, :math:`u_2 = R_z(\alpha)e_y`, :math:`u_3 = R_z(\alpha)R_y(\beta)e_x
+    = r_0`,
+
+    .. math::
+
+        q_i = d + p_{ix} r_0 + p_{iy} r_1 - b_i, \qquad
+        \partial f_i/\partial a_{3+k} = 2\,(R p_i \times (d - b_i))\cdot u_k,
+
+        \lVert q_i\rVert^2 = \lVert d\rVert^2 + 2 p_{ix} r_0\cdot d + 2 p_{iy} r_1\cdot d
+        - 2 b_{ix} x - 2 b_{iy} y - 2 p_{ix} b_{ix} r_{0x} - \dots
+        + (p_{ix}^2 + p_{iy}^2 + b_{ix}^2 + b_{iy}^2)
+
+    (eq. 16), all linear in the monomials of :attr:`StewartGeometry._fk_features`.  Returns
+    the 7 rows (one per output column: the 6 Jacobian columns and :math:`\lVert q\rVert^2`) of
+    10 coefficients each, as one flat list.  The partials are eqs. (24)-(29) written with
+    the rotation axes (:math:`\partial(Rp)/\partial a_{3+k} = u_k\times Rp`).
+    """
+    x, y, z, al, be, ga = a
+    ca, sa = math.cos(al), math.sin(al)
+    cb, sb = math.cos(be), math.sin(be)
+    cg, sg = math.cos(ga), math.sin(ga)
+    r0x, r0y, r0z = ca * cb, sa * cb, -sb
+    r1x, r1y, r1z = ca * sb * sg - sa * cg, sa * sb * sg + ca * cg, cb * sg
+    x2, y2, z2 = 2.0 * x, 2.0 * y, 2.0 * z
+    # 2 r.(d x u_k) for u_1 = e_z (d x e_z = (y, -x, 0)), u_2 (d x u_2 = (-z ca, -z sa,
+    # x ca + y sa)) and u_3 = r_0 (zero for r = r_0)
+    xy2 = x2 * ca + y2 * sa
+    g1 = (y2 * r0x - x2 * r0y, y2 * r1x - x2 * r1y)
+    g2 = (r0z * xy2 - z2 * (r0x * ca + r0y * sa), r1z * xy2 - z2 * (r1x * ca + r1y * sa))
+    g3 = 2.0 * (r1x * (y * r0z - z * r0y) + r1y * (z * r0x - x * r0z)
+                + r1z * (x * r0y - y * r0x))
+    return [
+        # d f / d x, d f / d y, d f / d z: 2 q_i, eqs. (24)-(26)
+        x2, 2.0 * r0x, 2.0 * r1x, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        y2, 2.0 * r0y, 2.0 * r1y, 0.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        z2, 2.0 * r0z, 2.0 * r1z, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        # d f / d alpha, beta, gamma, eqs. (27)-(29)
+        0.0, g1[0], g1[1], 0.0, 0.0, 2.0 * r0y, -2.0 * r0x, 2.0 * r1y, -2.0 * r1x, 0.0,
+        0.0, g2[0], g2[1], 0.0, 0.0, -2.0 * r0z * ca, -2.0 * r0z * sa, -2.0 * r1z * ca,
+        -2.0 * r1z * sa, 0.0,
+        0.0, 0.0, g3, 0.0, 0.0, 0.0, 0.0, 2.0 * (r1y * r0z - r1z * r0y),
+        2.0 * (r1z * r0x - r1x * r0z), 0.0,
+        # |q_i|^2
+        x * x + y * y + z * z, 2.0 * (r0x * x + r0y * y + r0z * z),
+        2.0 * (r1x * x + r1y * y + r1z * z), -x2, -y2, -2.0 * r0x, -2.0 * r0y, -2.0 * r1x,
+        -2.0 * r1y, 1.0,
+    ]
+
+
+def _fk_norm_coefficients(a):
+    """The last row of :func:`_fk_coefficients` alone (for f without the Jacobian)."""
+    x, y, z, al, be, ga = a
+    ca, sa = math.cos(al), math.sin(al)
+    cb, sb = math.cos(be), math.sin(be)
+    cg, sg = math.cos(ga), math.sin(ga)
+    r0x, r0y, r0z = ca * cb, sa * cb, -sb
+    r1x, r1y, r1z = ca * sb * sg - sa * cg, sa * sb * sg + ca * cg, cb * sg
+    return [x * x + y * y + z * z, 2.0 * (r0x * x + r0y * y + r0z * z),
+            2.0 * (r1x * x + r1y * y + r1z * z), -2.0 * x, -2.0 * y, -2.0 * r0x, -2.0 * r0y,
+            -2.0 * r1x, -2.0 * r1y, 1.0]
+
+
+def _fk_eval(a, F):
+    """(7, 6): the transposed Jacobian (rows 0-5) and |q_i|² (row 6) at the pose ``a``."""
+    C = np.empty((7, 10))
+    C.ravel()[:] = _fk_coefficients(a.tolist())
+    return C @ F
+
+
 def _newton_raphson(l, a, geometry, tol_residual, tol_step, max_iter):
     """The loop of :func:`forward_kinematics` without argument checks; updates ``a`` in place.
 
+    One evaluation is a (7, 10) @ (10, 6) product of the pose coefficients
+    (:func:`_fk_coefficients`) with the leg monomials: its first six rows are the transposed
+    Jacobian :math:`A^T` of eqs. (24)-(29) (so ``[:6].T`` is the Fortran-ordered A LAPACK
+    wants), the last :math:`\lVert q_i\rVert^2`, from which :math:`f = \lVert q\rVert^2 - l^2`
+    (eq. 18).  The same stops as the paper's steps 5-6; after a step below ``tol_step``
+    only f is evaluated (its Jacobian would not be used).
+
     Returns (a, iterations, converged, residual).
     """
+    F = geometry._fk_features
+    l2 = l * l
     iterations = 0
     converged = False
-    f, A = fk_residual_and_jacobian(a, l, geometry)
-    residual = float(np.abs(f).sum())
+    W = _fk_eval(a, F)
+    f = W[6] - l2
+    residual = sum(map(abs, f.tolist()))
     while True:
         if residual < tol_residual:                    # step 5
             converged = True
             break
         if iterations >= max_iter or not math.isfinite(residual):
             break
-        lu, piv, info = _getrf(A)                      # step 6: LU of A
+        _, _, delta, info = _gesv(W[:6].T, -f, overwrite_a=1, overwrite_b=1)  # step 6: LU
         if info != 0:                                  # exactly singular Jacobian
             break
-        delta, info = _getrs(lu, piv, -f)
-        if info != 0 or not np.all(np.isfinite(delta)):
+        step = sum(map(abs, delta.tolist()))
+        if not math.isfinite(step):
             break
         a += delta                                     # step 7
         iterations += 1
-        f, A = fk_residual_and_jacobian(a, l, geometry)
-        residual = float(np.abs(f).sum())
-        if np.abs(delta).sum() < tol_step:
+        if step < tol_step:                            # only f: the loop stops here
+            f = np.array(_fk_norm_coefficients(a.tolist())) @ F - l2
+            residual = sum(map(abs, f.tolist()))
             converged = math.isfinite(residual)
             break
+        W = _fk_eval(a, F)
+        f = W[6] - l2
+        residual = sum(map(abs, f.tolist()))
     return a, iterations, converged, residual
 
 
