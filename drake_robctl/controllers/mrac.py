@@ -147,6 +147,7 @@ class MRACLegController(LeafSystem):
         self._alpha2 = check_positive("alpha2", alpha2)
         self.weights = mrac_weights(omega, zeta, Q, 6)
         self._P23 = np.hstack([self.weights.P2, self.weights.P3])
+        self._alpha12 = np.repeat([self._alpha1, self._alpha2], 6)
         x0 = np.concatenate([self._kp0.ravel(), self._kd0.ravel()])
         self._est = self.DeclareVectorInputPort("estimated_leg_state", 12)
         self._des = self.DeclareVectorInputPort("desired_leg_state", 12)
@@ -244,13 +245,15 @@ class MRACLegController(LeafSystem):
         derivatives.get_mutable_vector().SetFromVector(xdot)
 
     def _update(self, context, discrete_state):
-        rate = np.empty(72)
-        self._gain_rates(context, rate)
-        T = self._period
-        discrete_state.get_mutable_vector(self._kp_index).SetFromVector(
-            context.get_discrete_state(self._kp_index).value() + T * rate[:36])
-        discrete_state.get_mutable_vector(self._kd_index).SetFromVector(
-            context.get_discrete_state(self._kd_index).value() + T * rate[36:])
+        # K <- K + T (alpha (P2 qe + P3 qed) e^T): the arithmetic of _gain_rates and
+        # K + T * rate, done in place on discrete_state (Drake fills it with the context's
+        # values before the update) with one outer product for both gains
+        e = self._des.Eval(context) - self._est.Eval(context)
+        inc = (self._P23 @ e)[:, None] * e          # (6, 12): [s qe^T | s qed^T]
+        inc *= self._alpha12                        # alpha1, alpha2 (as in _gain_rates)
+        inc *= self._period                         # T * rate
+        discrete_state.get_mutable_value(self._kp_index).reshape(6, 6)[:] += inc[:, :6]
+        discrete_state.get_mutable_value(self._kd_index).reshape(6, 6)[:] += inc[:, 6:]
 
     def _calc_forces(self, context, output: BasicVector):
         e = self._des.Eval(context) - self._est.Eval(context)
@@ -260,7 +263,9 @@ class MRACLegController(LeafSystem):
         else:
             kp = context.get_discrete_state(self._kp_index).value()
             kd = context.get_discrete_state(self._kd_index).value()
-        output.SetFromVector(kp.reshape(6, 6) @ e[:6] + kd.reshape(6, 6) @ e[6:])
+        out = output.get_mutable_value()
+        np.matmul(kp.reshape(6, 6), e[:6], out=out)
+        out += kd.reshape(6, 6) @ e[6:]
 
     def _calc_kp(self, context, output: BasicVector):
         output.SetFromVector(self._gains(context)[:36])
