@@ -49,6 +49,7 @@ class StewartInverseKinematicsSystem(LeafSystem):
         self._geometry = geometry
         self._P2 = np.array(geometry.payload_points[:, :2])
         self._B = np.array(geometry.base_points)
+        self._B_list = self._B.tolist()
         self._in = self.DeclareVectorInputPort("desired_pose_state", 12)
         self._out = self.DeclareVectorOutputPort("desired_leg_state", 12, self._calc)
 
@@ -70,16 +71,22 @@ class StewartInverseKinematicsSystem(LeafSystem):
         R2 = np.array([[ca * cb, sa * cb, -sb],                      # first two columns of R,
                        [ca * sb * sg - sa * cg, sa * sb * sg + ca * cg, cb * sg]])  # transposed
         Rp = self._P2 @ R2                       # rows R p_i (p_iz = 0)
-        q = Rp + (x[:3] - self._B)               # rows q_i, eqs. (5)-(9)
         # omega = a' e_z + b' Rz(a) e_y + g' Rz(a) Ry(b) e_x
         w0 = -dbe * sa + dga * ca * cb
         w1 = dbe * ca + dga * sa * cb
         w2 = dal - dga * sb
-        X, Y, Z = Rp[:, 0], Rp[:, 1], Rp[:, 2]
-        qd0 = x[6] + (w1 * Z - w2 * Y)
-        qd1 = x[7] + (w2 * X - w0 * Z)
-        qd2 = x[8] + (w0 * Y - w1 * X)
-        l = np.sqrt(np.einsum("ij,ij->i", q, q))
+        x0, x1, x2, v0, v1, v2 = x[[0, 1, 2, 6, 7, 8]].tolist()
+        # per leg, in Python floats (six legs: cheaper than a dozen small numpy operations)
         out = output.get_mutable_value()
-        out[:6] = l
-        out[6:] = (q[:, 0] * qd0 + q[:, 1] * qd1 + q[:, 2] * qd2) / l
+        lengths, rates = [], []
+        for (X, Y, Z), (bx, by, bz) in zip(Rp.tolist(), self._B_list):
+            q0, q1, q2 = X + (x0 - bx), Y + (x1 - by), Z + (x2 - bz)   # q_i, eqs. (5)-(9)
+            # |q_i|, summed in the order numpy's einsum("ij,ij->i") used before (numpy 2.4
+            # pairs components 0 and 2), so the output is bit-for-bit that of the array code
+            li = math.sqrt((q0 * q0 + q2 * q2) + q1 * q1)
+            lengths.append(li)
+            # q'_i = d' + omega x R p_i
+            rates.append((q0 * (v0 + (w1 * Z - w2 * Y)) + q1 * (v1 + (w2 * X - w0 * Z))
+                          + q2 * (v2 + (w0 * Y - w1 * X))) / li)
+        out[:6] = lengths
+        out[6:] = rates
