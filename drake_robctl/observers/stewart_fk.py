@@ -98,7 +98,8 @@ class ForwardKinematicsObserver(LeafSystem):
         pose, iterations, converged, _ = _newton_raphson(
             self._in.Eval(context), guess, self._geometry, self._tol_residual, self._tol_step,
             self._max_iter)
-        if converged:
-            discrete_state.get_mutable_vector(self._pose_index).SetFromVector(pose)
-        discrete_state.get_mutable_vector(self._iter_index).SetAtIndex(0, iterations)
-        discrete_state.get_mutable_vector(self._conv_index).SetAtIndex(0, float(converged))
+        # discrete_state holds the current values on entry: write only what changes
+        if converged and iterations:
+            discrete_state.get_mutable_value(self._pose_index)[:] = pose
+        discrete_state.get_mutable_value(self._iter_index)[0] = iterations
+        discrete_state.get_mutable_value(self._conv_index)[0] = float(converged)

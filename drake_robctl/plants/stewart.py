@@ -545,8 +545,10 @@ class LegLengthSensor(LeafSystem):
         super().__init__()
         if not isinstance(platform, StewartPlatform):
             raise ValueError("platform must be a StewartPlatform")
-        self._iq = platform.prismatic_position_indices.copy()
-        self._iv = platform.prismatic_velocity_indices.copy()
+        # basic slices when the indices are evenly spaced (they are: one leg's joints after
+        # the other), cheaper than fancy indexing at every evaluation; same elements
+        self._iq = _index(platform.prismatic_position_indices)
+        self._iv = _index(platform.prismatic_velocity_indices)
         self._offset = platform.leg_length_offset
         self._in = self.DeclareVectorInputPort("plant_state",
                                                platform.plant.num_multibody_states())
@@ -577,6 +579,14 @@ class LegLengthSensor(LeafSystem):
         out = output.get_mutable_value()
         out[:6] = x[self._iq] + self._offset
         out[6:] = x[self._iv]
+
+
+def _index(indices):
+    """``indices`` as a slice if they are evenly spaced and increasing, else a copy."""
+    i = np.asarray(indices, dtype=int)
+    if i.size >= 2 and i[1] > i[0] and np.all(np.diff(i) == i[1] - i[0]):
+        return slice(int(i[0]), int(i[-1]) + 1, int(i[1] - i[0]))
+    return i.copy()
 
 
 def _quat_to_matrix(w, x, y, z):
