@@ -9,7 +9,11 @@ Reports
 * cold FK from the home pose to random workspace poses;
 * simulated seconds per wall second (and per CPU second) of the adaptive and fixed circle
   runs (the whole Fig. 5 diagram: SAP plant with 6 ball constraints, IK, controller, FK
-  observer at 1 kHz, payload, loggers), target >= 1 on one core.
+  observer at 1 kHz, payload, loggers), target >= 1 on one core;
+* yardstick, in the same run: the same plant (same time step, same start pose) holding the
+  circle's start pose with a leg PD made of Drake C++ blocks (``MatrixGain`` + ``Adder``,
+  the fixed gains), no Python system at all: the rate the Fig. 5 loop would reach if its
+  Python blocks cost nothing.  ``*_over_cpp_hold`` is each run's rate over that one.
 """
 
 from __future__ import annotations
@@ -20,11 +24,14 @@ import time
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource, MatrixGain
 
 from drake_robctl.kinematics.stewart import (forward_kinematics, inverse_kinematics,
                                              pose_from_inches)
 from drake_robctl.planners.stewart_paths import CirclePath, sample_path
-from drake_robctl.schemes.stewart import spbm_joint_space_loop
+from drake_robctl.plants.stewart import StewartPlatform, add_stewart_platform
+from drake_robctl.schemes.stewart import FIXED_GAINS, spbm_joint_space_loop
 
 
 def bench_fk(repeat: int) -> dict:
@@ -66,6 +73,41 @@ def bench_sim(controller: str, path: str, duration: float) -> dict:
             f"{controller}_{path}_wall_s": wall}
 
 
+def bench_cpp_hold(duration: float) -> dict:
+    """The plant of the circle runs holding the start pose with a C++ leg PD (no Python)."""
+    b = DiagramBuilder()
+    plant, _ = add_stewart_platform(b)
+    platform = StewartPlatform(plant)
+    a0 = CirclePath().evaluate(0.0)[0]
+    kp, kd = FIXED_GAINS
+    nx = plant.num_multibody_states()
+    D = np.zeros((6, nx))
+    D[np.arange(6), platform.prismatic_position_indices] = -kp
+    D[np.arange(6), platform.prismatic_velocity_indices] = -kd
+    # tau = kp (l_d - l) - kd l', l = q_prismatic + offset
+    c = kp * (inverse_kinematics(a0) - platform.leg_length_offset)
+    gain = b.AddSystem(MatrixGain(D))
+    bias = b.AddSystem(ConstantVectorSource(c))
+    add = b.AddSystem(Adder(2, 6))
+    b.Connect(plant.get_state_output_port(), gain.get_input_port())
+    b.Connect(gain.get_output_port(), add.get_input_port(0))
+    b.Connect(bias.get_output_port(), add.get_input_port(1))
+    b.Connect(add.get_output_port(), plant.get_actuation_input_port())
+    diagram = b.Build()
+    context = diagram.CreateDefaultContext()
+    platform.set_pose(plant.GetMyMutableContextFromRoot(context), a0)
+    sim = Simulator(diagram, context)
+    sim.Initialize()
+    t0, c0 = time.perf_counter(), time.process_time()
+    sim.AdvanceTo(duration)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    pose, _ = platform.get_pose(plant.GetMyContextFromRoot(context))
+    # the loop holds: the sag of the fixed gains under the platform's weight, no drift
+    return {"cpp_hold_realtime_factor": duration / wall,
+            "cpp_hold_realtime_factor_cpu": duration / cpu,
+            "cpp_hold_final_position_error_in": float(np.linalg.norm(pose[:3] - a0[:3]) / 0.0254)}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=30.0, help="simulated seconds per run")
@@ -74,6 +116,10 @@ def main(argv=None):
     out = bench_fk(args.repeat)
     out.update(bench_sim("adaptive", "circle", args.duration))
     out.update(bench_sim("fixed", "circle", args.duration))
+    out.update(bench_cpp_hold(args.duration))
+    for run in ("adaptive_circle", "fixed_circle"):
+        out[f"{run}_over_cpp_hold"] = (out[f"{run}_realtime_factor"]
+                                       / out["cpp_hold_realtime_factor"])
     print(json.dumps(out, indent=2))
     return out
 

@@ -671,6 +671,7 @@ class _PayloadBase(_PlatformStateReader):
         super().__init__(platform)
         self._mass = check_positive("mass", mass)
         self._p_PA = as_vector("attachment_point", attachment_point, 3)
+        self._off_centre = bool(self._p_PA.any())
         self._weight = self._mass * GRAVITY
         self._e_zB_W = platform.X_WB.rotation().matrix()[:, 2].copy()   # +z_B in W (= -z_W)
         self._R_WB = platform.X_WB.rotation().matrix().copy()
@@ -719,7 +720,7 @@ class _PayloadBase(_PlatformStateReader):
         out = output.get_mutable_value()
         out[:] = 0.0
         v0 = self._v0
-        if self._p_PA.any():
+        if self._off_centre:
             r = self._R_WB @ (self._platform_in_base(self._in.Eval(context))[0] @ self._p_PA)
             out[v0:v0 + 3] = np.cross(r, F)
         out[v0 + 3:v0 + 6] = F
