@@ -60,7 +60,8 @@ from pydrake.multibody.plant import (AddMultibodyPlant, ExternallyAppliedSpatial
                                      MultibodyPlant, MultibodyPlantConfig)
 from pydrake.multibody.tree import (FixedOffsetFrame, PrismaticJoint, SpatialInertia,
                                     UniversalJoint)
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import AffineSystem
 
 from drake_robctl.kinematics.stewart import (
     INCH, SPBM_GEOMETRY, StewartGeometry, _euler_axes, angular_velocity, inverse_kinematics,
@@ -517,7 +518,7 @@ def stewart_positions(poses, time_step: float = 1e-3) -> np.ndarray:
     return q
 
 
-class LegLengthSensor(LeafSystem):
+class LegLengthSensor(Diagram):
     """The six linear displacement transducers (LDTs): leg lengths and rates from the plant state.
 
     .. pydrake_system::
@@ -536,6 +537,11 @@ class LegLengthSensor(LeafSystem):
     ``leg_state`` is :math:`(l, \\dot l)` (12), the ``estimated_leg_state`` of the
     controllers.  The rates are exact (an ideal differentiator of the LDT signal).
 
+    A diagram of three stateless Drake ``AffineSystem`` blocks, :math:`y = S x + y_0` with
+    selection matrices S (one 1 per row), so evaluating the sensors costs no call into
+    Python (they are read twice per plant step); the values are those of indexing the
+    state and adding :math:`l_0`, exactly.
+
     Parameters
     ----------
     platform : StewartPlatform
@@ -545,16 +551,33 @@ class LegLengthSensor(LeafSystem):
         super().__init__()
         if not isinstance(platform, StewartPlatform):
             raise ValueError("platform must be a StewartPlatform")
-        # basic slices when the indices are evenly spaced (they are: one leg's joints after
-        # the other), cheaper than fancy indexing at every evaluation; same elements
-        self._iq = _index(platform.prismatic_position_indices)
-        self._iv = _index(platform.prismatic_velocity_indices)
-        self._offset = platform.leg_length_offset
-        self._in = self.DeclareVectorInputPort("plant_state",
-                                               platform.plant.num_multibody_states())
-        self._lengths = self.DeclareVectorOutputPort("leg_lengths", 6, self._calc_lengths)
-        self._rates = self.DeclareVectorOutputPort("leg_velocities", 6, self._calc_rates)
-        self._state = self.DeclareVectorOutputPort("leg_state", 12, self._calc_state)
+        nx = platform.plant.num_multibody_states()
+        rows = np.arange(6)
+        Sq = np.zeros((6, nx))
+        Sq[rows, platform.prismatic_position_indices] = 1.0
+        Sv = np.zeros((6, nx))
+        Sv[rows, platform.prismatic_velocity_indices] = 1.0
+        l0 = np.full(6, platform.leg_length_offset)
+        builder = DiagramBuilder()
+        blocks = {}
+        for name, D, y0 in (("leg_lengths", Sq, l0), ("leg_velocities", Sv, np.zeros(6)),
+                            ("leg_state", np.vstack([Sq, Sv]), np.r_[l0, np.zeros(6)])):
+            n = D.shape[0]
+            blocks[name] = builder.AddNamedSystem(name, AffineSystem(
+                np.zeros((0, 0)), np.zeros((0, nx)), np.zeros(0), np.zeros((n, 0)), D, y0))
+        first = True
+        for name, block in blocks.items():
+            if first:
+                self._in_index = builder.ExportInput(block.get_input_port(), "plant_state")
+                first = False
+            else:
+                builder.ConnectInput(self._in_index, block.get_input_port())
+            builder.ExportOutput(block.get_output_port(), name)
+        builder.BuildInto(self)
+        self._in = self.get_input_port(self._in_index)
+        self._lengths = self.GetOutputPort("leg_lengths")
+        self._rates = self.GetOutputPort("leg_velocities")
+        self._state = self.GetOutputPort("leg_state")
 
     def get_input_port_plant_state(self):
         return self._in
@@ -567,26 +590,6 @@ class LegLengthSensor(LeafSystem):
 
     def get_output_port_leg_state(self):
         return self._state
-
-    def _calc_lengths(self, context, output: BasicVector):
-        output.SetFromVector(self._in.Eval(context)[self._iq] + self._offset)
-
-    def _calc_rates(self, context, output: BasicVector):
-        output.SetFromVector(self._in.Eval(context)[self._iv])
-
-    def _calc_state(self, context, output: BasicVector):
-        x = self._in.Eval(context)
-        out = output.get_mutable_value()
-        out[:6] = x[self._iq] + self._offset
-        out[6:] = x[self._iv]
-
-
-def _index(indices):
-    """``indices`` as a slice if they are evenly spaced and increasing, else a copy."""
-    i = np.asarray(indices, dtype=int)
-    if i.size >= 2 and i[1] > i[0] and np.all(np.diff(i) == i[1] - i[0]):
-        return slice(int(i[0]), int(i[-1]) + 1, int(i[1] - i[0]))
-    return i.copy()
 
 
 def _quat_to_matrix(w, x, y, z):
