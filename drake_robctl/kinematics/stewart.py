@@ -470,7 +470,7 @@ def forward_kinematics(lengths, guess, geometry: StewartGeometry = SPBM_GEOMETRY
 
 
 def _fk_coefficients(a):
-    """Pose-dependent coefficients of the FK residual and Jacobian in the leg monomials.
+    r"""Pose-dependent coefficients of the FK residual and Jacobian in the leg monomials.
 
     With :math:`r_0, r_1` the first two columns of R (:math:`p_{iz} = 0`) and the rotation
     axes :math:`u_1 = e_z`, :math:`u_2 = R_z(\alpha)e_y`, :math:`u_3 = R_z(\alpha)R_y(\beta)e_x
@@ -543,7 +543,7 @@ def _fk_eval(a, F):
 
 
 def _newton_raphson(l, a, geometry, tol_residual, tol_step, max_iter):
-    """The loop of :func:`forward_kinematics` without argument checks; updates ``a`` in place.
+    r"""The loop of :func:`forward_kinematics` without argument checks; updates ``a`` in place.
 
     One evaluation is a (7, 10) @ (10, 6) product of the pose coefficients
     (:func:`_fk_coefficients`) with the leg monomials: its first six rows are the transposed
