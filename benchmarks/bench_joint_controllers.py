@@ -89,12 +89,15 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorC
 from pydrake.systems.controllers import InverseDynamics, JointStiffnessController
 from pydrake.systems.controllers import InverseDynamicsController as DrakeInverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder, Gain, MatrixGain, Multiplexer
+from pydrake.systems.primitives import Adder, Gain, LinearSystem, MatrixGain, Multiplexer
 
 from drake_robctl.controllers import (
     suggest_rho,
 )
+from drake_robctl.controllers.discrete_pd_bank import DiscretePDBank
+from drake_robctl.observers import DiscreteDisturbanceObserver
 from drake_robctl.planners import JointTrajectory, jtraj
+from drake_robctl.planners.rectangle import puma_rectangle
 from drake_robctl.plants.puma560 import make_puma560_plant, make_uncertain_puma560_plant
 from drake_robctl.schemes.controller_insides import (
     inverse_dynamics_controller_blocks,
@@ -106,6 +109,11 @@ from drake_robctl.schemes.joint_space import (
     pd_gravity_loop,
     sliding_mode_loop,
 )
+from drake_robctl.schemes.puma_disturbance_observer import (
+    PD_OMEGA_N,
+    PD_ZETA,
+    start_inertia_estimate,
+)
 from drake_robctl.simulation import SimulationSettings
 
 Q_INIT = np.array([0.0, 0.1, 0.0, 0.0, 0.1, 0.0])
@@ -115,6 +123,8 @@ KP_PD, KD_PD = 100.0, 40.0
 KP_ID, KD_ID = 400.0, 20.0
 SETTINGS = SimulationSettings()          # the report's experiments: RK3, 1e-6, max step 10 ms
 TARGET = 1.25                            # acceptance: median wall-time ratio ours / built-in
+TARGET_CALLBACK = 1.10                   # acceptance: ours / (built-in + one empty Python callback)
+OMEGA_R, BANK_PERIOD = 1000.0, 1e-3      # observer_bank: Fig. 7 of document 003 (ωr, Ts = To)
 
 
 # ---------------------------------------------------------------------- references
@@ -220,6 +230,25 @@ class _ZeroCallback(LeafSystem):
         output.SetFromVector(self._zero)
 
 
+class _ZeroUpdate(LeafSystem):
+    """Yardstick only: a periodic discrete update in Python that writes zeros, held on an output.
+
+    The discrete kind of :class:`_ZeroCallback`: one call from C++ into Python per sample
+    (the update), which writes its state once, as our banks' updates do; the output is a state
+    output port (no Python), as the P-D bank's."""
+
+    def __init__(self, period):
+        LeafSystem.__init__(self)
+        self._zero = np.zeros(N)
+        self.DeclareVectorInputPort("estimated_state", 2 * N)
+        state = self.DeclareDiscreteState(N)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareStateOutputPort("zero", state)
+
+    def _update(self, context, discrete_state):
+        discrete_state.set_value(0, self._zero)
+
+
 def _with_python_callback(builder, ports):
     """``ports`` of a controller, its actuation plus the output of a :class:`_ZeroCallback`."""
     zero = builder.AddSystem(_ZeroCallback())
@@ -250,11 +279,83 @@ def _controller_ports(controller):
 class System:
     """A yardstick's closed loop; ``model`` is kept alive here (Drake's C++ controllers hold a
     reference).  Our variants are :class:`~drake_robctl.schemes.Scheme` objects, which have the
-    same ``diagram`` and ``plant``."""
+    same ``diagram`` and ``plant``.  ``x0``: the plant's initial state (default q_init at rest)."""
 
     diagram: object
     plant: object
     model: object
+    x0: np.ndarray | None = None
+
+
+def _cpp_pd_bank(builder, kp, kd, period):
+    """Drake's C++ equivalent of :class:`DiscretePDBank`: a = Kp(q_d − q) + Kv(q̇_d − q̇) + q̈_d,
+    held: ``Multiplexer`` [x; x_d; q̈_d] into a discrete ``LinearSystem`` (A = 0, C = I)."""
+    eye = np.eye(N)
+    stack = builder.AddSystem(Multiplexer([2 * N, 2 * N, N]))
+    B = np.hstack([-kp * eye, -kd * eye, kp * eye, kd * eye, eye])
+    bank = builder.AddSystem(LinearSystem(np.zeros((N, N)), B, eye, np.zeros((N, 5 * N)), period))
+    builder.Connect(stack.get_output_port(), bank.get_input_port())
+    return {"estimated_state": stack.get_input_port(0), "desired_state": stack.get_input_port(1),
+            "desired_acceleration": stack.get_input_port(2), "output": bank.get_output_port()}
+
+
+def _cpp_observer(builder, gain, period):
+    """Drake's C++ equivalent of :class:`DiscreteDisturbanceObserver` (state [v; r]):
+    v⁺ = v + To a, r⁺ = v⁺ − q̇, output M̂ Kr r: a discrete ``LinearSystem`` on [a; x]."""
+    eye, zero = np.eye(N), np.zeros((N, N))
+    stack = builder.AddSystem(Multiplexer([N, 2 * N]))
+    A = np.block([[eye, zero], [eye, zero]])
+    B = np.block([[period * eye, zero, zero], [period * eye, zero, -eye]])
+    C = np.hstack([zero, np.diag(gain)])
+    observer = builder.AddSystem(LinearSystem(A, B, C, np.zeros((N, 3 * N)), period))
+    builder.Connect(stack.get_output_port(), observer.get_input_port())
+    return {"commanded_acceleration": stack.get_input_port(0),
+            "estimated_state": stack.get_input_port(1), "output": observer.get_output_port()}
+
+
+def build_observer_bank(variant: str, time_step: float):
+    """Document 003's Fig. 7 (P-D bank, M̂, observer bank, ωr = 1000 1/s, Ts = To = 1 ms) on the
+    rectangle, wired as :func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_loop`
+    (no scopes), with the banks ours (Python), Drake's C++ ``LinearSystem``s, or the latter plus
+    one empty Python discrete update per Python bank of ours (two)."""
+    trajectory = puma_rectangle()[1]
+    m_hat = start_inertia_estimate(trajectory.q[0])
+    kp, kd = PD_OMEGA_N ** 2, 2.0 * PD_ZETA * PD_OMEGA_N
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(make_puma560_plant(time_step))
+    source = builder.AddSystem(trajectory.to_source())
+    if variant == "ours":
+        pd = builder.AddSystem(DiscretePDBank(N, kp, kd, BANK_PERIOD))
+        observer = builder.AddSystem(DiscreteDisturbanceObserver(m_hat, OMEGA_R, BANK_PERIOD, N))
+        pd_ports = {"estimated_state": pd.get_input_port_estimated_state(),
+                    "desired_state": pd.get_input_port_desired_state(),
+                    "desired_acceleration": pd.get_input_port_desired_acceleration(),
+                    "output": pd.get_output_port_commanded_acceleration()}
+        observer_ports = {"commanded_acceleration": observer.get_input_port_commanded_acceleration(),
+                          "estimated_state": observer.get_input_port_estimated_state(),
+                          "output": observer.get_output_port_disturbance_estimate()}
+    else:
+        pd_ports = _cpp_pd_bank(builder, kp, kd, BANK_PERIOD)
+        observer_ports = _cpp_observer(builder, m_hat * OMEGA_R, BANK_PERIOD)
+    state = plant.get_state_output_port()
+    builder.Connect(state, pd_ports["estimated_state"])
+    builder.Connect(source.GetOutputPort("desired_state"), pd_ports["desired_state"])
+    builder.Connect(source.GetOutputPort("desired_acceleration"), pd_ports["desired_acceleration"])
+    final = builder.AddSystem(Gain(m_hat))
+    builder.Connect(pd_ports["output"], final.get_input_port())
+    builder.Connect(pd_ports["output"], observer_ports["commanded_acceleration"])
+    builder.Connect(state, observer_ports["estimated_state"])
+    torques = [final.get_output_port(), observer_ports["output"]]
+    if variant == "python_callback":
+        for _ in range(2):
+            zero = builder.AddSystem(_ZeroUpdate(BANK_PERIOD))
+            builder.Connect(state, zero.get_input_port())
+            torques.append(zero.get_output_port())
+    total = builder.AddSystem(Adder(len(torques), N))
+    for i, port in enumerate(torques):
+        builder.Connect(port, total.get_input_port(i))
+    builder.Connect(total.get_output_port(), plant.get_actuation_input_port())
+    return System(builder.Build(), plant, None, np.r_[trajectory.q[0], np.zeros(N)])
 
 
 def _ours(case: str, variant: str, time_step: float, rho: float):
@@ -276,6 +377,8 @@ def _ours(case: str, variant: str, time_step: float, rho: float):
 
 def build(case: str, variant: str, time_step: float, rho: float):
     """The closed loop of one case and controller variant."""
+    if case == "observer_bank":
+        return build_observer_bank(variant, time_step)
     if variant in ("ours", "ours_blocks"):
         return _ours(case, variant, time_step, rho)
     builder = DiagramBuilder()
@@ -350,7 +453,9 @@ def time_run(system, duration: float) -> Run:
                                          publish_every_time_step=False), simulator)
     context = simulator.get_mutable_context()
     plant = system.plant
-    plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context), np.r_[Q_INIT, np.zeros(N)])
+    x0 = getattr(system, "x0", None)
+    plant.SetPositionsAndVelocities(plant.GetMyMutableContextFromRoot(context),
+                                    np.r_[Q_INIT, np.zeros(N)] if x0 is None else x0)
     simulator.Initialize()
     gc.collect()
     wall0, cpu0 = time.perf_counter(), time.thread_time()
@@ -388,7 +493,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--duration", type=float, default=3.0, help="simulated time per run [s]")
     parser.add_argument("--repeats", type=int, default=9, help="interleaved runs per variant")
-    parser.add_argument("--cases", default="pd_gravity,inverse_dynamics,sliding_mode",
+    parser.add_argument("--cases", default="pd_gravity,inverse_dynamics,sliding_mode,observer_bank",
                         help="comma-separated subset of the cases")
     args = parser.parse_args(argv)
 
@@ -399,7 +504,8 @@ def main(argv=None):
     plans = {"pd_gravity": ("ours", "drake", "stateless_cpp", "python_floor", "python_callback"),
              "inverse_dynamics": ("ours", "drake", "stateless_cpp", "python_floor",
                                   "python_callback", "ours_blocks"),
-             "sliding_mode": ("ours", "drake", "stateless_cpp", "ours_blocks")}
+             "sliding_mode": ("ours", "drake", "stateless_cpp", "python_callback", "ours_blocks"),
+             "observer_bank": ("ours", "drake", "python_callback")}
     cases = [c for c in args.cases.split(",") if c]
     unknown = set(cases) - set(plans)
     if unknown:
@@ -440,6 +546,15 @@ def main(argv=None):
                 if yardstick in runs:
                     row[yardstick] = _quartiles(np.array(
                         [f.wall / b.wall for f, b in zip(runs[yardstick], runs[builtin])]))
+            if "python_callback" in runs:
+                # The issue's yardstick: ours / (built-in + one empty Python callback), paired.
+                row["vs_callback"] = _quartiles(paired_ratios(runs, "python_callback"))
+                row["vs_callback_cpu"] = float(np.median(paired_ratios(runs, "python_callback",
+                                                                       "cpu")))
+                if "python_floor" in runs:     # the least a Python law costs, same yardstick
+                    row["floor_vs_callback"] = _quartiles(np.array(
+                        [f.wall / c.wall for f, c in zip(runs["python_floor"],
+                                                         runs["python_callback"])]))
             summary.append(row)
 
     print(f"\nsummary: wall-time ratio to Drake's built-in (median [quartiles]); target <= {TARGET}")
@@ -454,6 +569,22 @@ def main(argv=None):
         print(f"{row['case']:17s} {row['plant']:10s} {m:8.3f} [{q1:.3f}, {q3:.3f}] "
               f"{row['ours_cpu']:10.3f} {yardsticks[0]:>22s} {yardsticks[1]:>22s}  "
               f"{'met' if m <= TARGET else 'not met'}")
+
+    print(f"\nsummary: ours / (built-in + empty Python callback), wall time, median [quartiles] of "
+          f"paired repeats; target <= {TARGET_CALLBACK}")
+    print("(observer_bank: C++ LinearSystem banks + one empty Python discrete update per Python "
+          "bank of ours; minimal Python law / the same yardstick, where measured)")
+    print(f"{'case':17s} {'plant':10s} {'ours / callback':>22s} {'(cpu)':>7s} "
+          f"{'minimal Python / callback':>26s}  target")
+    for row in summary:
+        if "vs_callback" not in row:
+            continue
+        m, q1, q3 = row["vs_callback"]
+        floor = ("" if "floor_vs_callback" not in row
+                 else "{:.3f} [{:.3f}, {:.3f}]".format(*row["floor_vs_callback"]))
+        print(f"{row['case']:17s} {row['plant']:10s} {m:8.3f} [{q1:.3f}, {q3:.3f}] "
+              f"{row['vs_callback_cpu']:7.3f} {floor:>26s}  "
+              f"{'met' if m <= TARGET_CALLBACK else 'not met'}")
 
 
 if __name__ == "__main__":
