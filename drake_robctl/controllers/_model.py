@@ -255,14 +255,15 @@ class ModelBasedController(LeafSystem):
         if self._period is None:
             inputs = {self.all_input_ports_ticket()}
             for (name, size), part in zip(outputs, self._slices):
-                calc = self._calc_actuation_output if len(outputs) == 1 else self._output_slice(part)
+                calc = self._actuation_calc() if len(outputs) == 1 else self._output_slice(part)
                 self._output_ports[name] = self.DeclareVectorOutputPort(name, size, calc, inputs)
         else:
             groups = [self.DeclareDiscreteState(size) for _, size in outputs]
-            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update_outputs)
+            update = self._update_outputs if len(outputs) > 1 else self._single_update()
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, update)
             # The first sample: the held outputs are the law's value from the start (module
             # docstring), evaluated when the simulator initializes, before any logger publishes.
-            self.DeclareInitializationDiscreteUpdateEvent(self._update_outputs)
+            self.DeclareInitializationDiscreteUpdateEvent(update)
             for (name, _), group in zip(outputs, groups):
                 self._output_ports[name] = self.DeclareStateOutputPort(name, group)
         self._actuation_port = self._output_ports["actuation"]
@@ -353,12 +354,62 @@ class ModelBasedController(LeafSystem):
     def _calc_actuation_output(self, context, output: BasicVector):
         output.SetFromVector(self._evaluate(context))
 
+    def _fast_parts(self):
+        """What the inlined evaluation of a single-output law calls, resolved once.
+
+        The bound pydrake methods, instead of attribute lookups in every evaluation (each
+        lookup and Python frame is a few percent of a 6-joint law; module docstring,
+        "Evaluation cost"), and the law: ``_calc_generalized_force`` directly, without the
+        ``_calc_law`` frame, unless the class overrides ``_calc_law``.  The law is looked up
+        on the system at each call, so replacing it on an instance still takes effect.
+        """
+        direct = type(self)._calc_law is ModelBasedController._calc_law
+        return (self._workspace_cache.EvalAbstract, self._estimated_state_port.Eval,
+                self._plant.SetPositionsAndVelocities, direct, self._B_inv)
+
+    def _actuation_calc(self):
+        """The calc of a single-output continuous law: :meth:`_calc_actuation_output` with
+        :meth:`_evaluate` inlined (the same calls in the same order)."""
+        eval_workspace, eval_state, set_state, direct, B_inv = self._fast_parts()
+        if direct and B_inv is None:            # the joint-space laws on a B = I model
+            def calc(context, output):
+                workspace = eval_workspace(context).get_value()
+                workspace.x = x = eval_state(context)
+                set_state(workspace.plant_context, x)
+                output.SetFromVector(self._calc_generalized_force(context, workspace))
+        else:
+            def calc(context, output):
+                workspace = eval_workspace(context).get_value()
+                workspace.x = x = eval_state(context)
+                set_state(workspace.plant_context, x)
+                result = (self._calc_generalized_force(context, workspace) if direct
+                          else self._calc_law(context, workspace))
+                output.SetFromVector(result if B_inv is None
+                                     else B_inv.dot(result, out=workspace.u))
+        return calc
+
     def _output_slice(self, part: slice):
         # Each output evaluates the law (one Python callback); the outputs are cached by Drake
         # on all inputs, so only a diagnostic output that is also evaluated repeats the work.
         def calc(context, output: BasicVector):
             output.SetFromVector(self._evaluate(context)[part])
         return calc
+
+    def _single_update(self):
+        """The discrete update of a single-output sampled law: :meth:`_update_outputs` with
+        :meth:`_evaluate` inlined, as :meth:`_actuation_calc` for the continuous law."""
+        eval_workspace, eval_state, set_state, direct, B_inv = self._fast_parts()
+
+        def update(context, discrete_state):
+            workspace = eval_workspace(context).get_value()
+            workspace.x = x = eval_state(context)
+            set_state(workspace.plant_context, x)
+            result = (self._calc_generalized_force(context, workspace) if direct
+                      else self._calc_law(context, workspace))
+            if B_inv is not None:
+                result = B_inv.dot(result, out=workspace.u)
+            discrete_state.set_value(0, result)
+        return update
 
     def _update_outputs(self, context, discrete_state):
         result = self._evaluate(context)
