@@ -225,9 +225,15 @@ class SlidingModeController(ModelBasedController):
         products = self._K_xi.dot(xi, out=workspace.buffer)      # [K_p q̃ + K_d q̃̇; z]
         y = np.add(self._desired_acceleration_port.Eval(context), products[:n], out=workspace.tau)
         z = products[n:]
-        gain = robust_gain(z, self._rho, self._epsilon)
-        if gain != 0.0:
-            y += gain * z
+        # robust_gain(z, ρ, ε) inlined (one Python frame fewer per evaluation), the same
+        # operations: g = ρ/‖z‖ outside the boundary layer, ρ/ε inside, 0 at z = 0 with ε = 0.
+        norm = math.sqrt(z.dot(z))
+        epsilon = self._epsilon
+        if norm >= epsilon:
+            if norm > 0.0:
+                y += (self._rho / norm) * z
+        else:
+            y += (self._rho / epsilon) * z
         return plant.CalcInverseDynamics(plant_context, y, forces)
 
     def _calc_sliding_variable(self, context, output: BasicVector):
