@@ -137,6 +137,13 @@ def DiscretePDBank_(T):
             return self._commanded_acceleration
 
         def _update(self, context, discrete_state):
+            if T is float:
+                # One pydrake call fewer per sample than the general path below (set_value
+                # instead of get_mutable_vector + SetFromVector); the same arithmetic.
+                discrete_state.set_value(0, pd_acceleration(
+                    self._kp, self._kd, self._estimated_state.Eval(context),
+                    self._desired_state.Eval(context), self._desired_acceleration.Eval(context)))
+                return
             discrete_state.get_mutable_vector(0).SetFromVector(pd_acceleration(
                 self._kp, self._kd, self._estimated_state.Eval(context),
                 self._desired_state.Eval(context), self._desired_acceleration.Eval(context)))

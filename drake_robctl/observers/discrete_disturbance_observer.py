@@ -189,6 +189,15 @@ def DiscreteDisturbanceObserver_(T):
 
         def _update(self, context, discrete_state):
             n = self._n
+            if T is float:
+                # The same arithmetic in place, on the mutable view of the new state, which
+                # Drake pre-initializes to the current one: two pydrake calls and no
+                # concatenation fewer per sample (AutoDiffXd has no such view: the general path).
+                z = discrete_state.get_mutable_value(int(self._state_index))
+                v = z[:n]
+                v += self._period * self._commanded_acceleration.Eval(context)
+                np.subtract(v, self._estimated_state.Eval(context)[n:], out=z[n:])
+                return
             v = (context.get_discrete_state(self._state_index).CopyToVector()[:n]
                  + self._period * self._commanded_acceleration.Eval(context))
             r = v - self._estimated_state.Eval(context)[n:]
