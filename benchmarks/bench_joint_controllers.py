@@ -18,8 +18,11 @@ repeat runs every variant once, in an order that alternates between repeats, eac
 ``Simulator`` after ``gc.collect()``; only ``Simulator.AdvanceTo`` is timed, in wall time and
 in CPU time of the simulating thread (``time.thread_time``, which other processes on the machine
 do not inflate as much).  The ratio ours / reference is computed per repeat, between runs that
-were adjacent in time, and its median and quartiles are printed.  The acceptance figure is the
-median wall-time ratio against the built-in.
+were adjacent in time, and its median and quartiles are printed.  Two summaries close the
+output: the ratio ours / built-in (target ``TARGET``) and the speed issue's yardstick, ours /
+(built-in + one empty Python callback) (``python_callback``, target ``TARGET_CALLBACK``),
+beside the minimal Python law on the same yardstick (``python_floor`` / ``python_callback``):
+the least a Python ``LeafSystem`` doing this law costs, so whether the target is reachable.
 
 Cases
 -----
@@ -50,6 +53,18 @@ Cases
     same two references (it costs one inverse-dynamics pass plus the robust term; its law
     differs by w, which stays small here because the simulated robot is the nominal one).
 
+``observer_bank``
+    Document 003's Fig. 7 (Gorez & Galardini): our
+    :class:`~drake_robctl.controllers.discrete_pd_bank.DiscretePDBank` (a_k, Ts = 1 ms) and
+    :class:`~drake_robctl.observers.DiscreteDisturbanceObserver` (ωr = 1000 1/s, To = 1 ms),
+    M̂ and the actuation sum, wired as
+    :func:`~drake_robctl.schemes.puma_disturbance_observer.puma_pd_observer_bank_loop` (no
+    scopes) on its rectangle, from q_d(0) at rest.  The built-in ("drake") is the same two laws
+    as Drake's C++ discrete ``LinearSystem``s (x⁺ = A x + B u, y = C x, behind a
+    ``Multiplexer``): the same numbers to round-off.  Its ``python_callback`` adds one
+    empty Python periodic discrete update (:class:`_ZeroUpdate`, 1 ms) per Python bank of
+    ours, i.e. two: the discrete kind of the yardstick.
+
 ``ours_blocks`` (inverse dynamics and sliding mode)
     The same laws as this package's block schemes of Figs. 3.2 and 4.2
     (:func:`~drake_robctl.schemes.controller_insides.inverse_dynamics_controller_blocks`,
@@ -60,10 +75,12 @@ Cases
     ``LeafSystem`` controllers the acceptance ratio is about; the row shows what a user who
     needs speed gets from the block-scheme realization.
 
-``python_callback`` (in the first two cases)
+``python_callback`` (every case)
     Drake's built-in plus a Python ``LeafSystem`` that reads ``estimated_state`` and outputs
     zeros, added to the built-in's actuation by an ``Adder``: the same law, plus exactly one
-    call from C++ into Python per evaluation that does nothing.  It is the lower bound of any
+    call from C++ into Python per evaluation that does nothing.  For sliding mode the
+    built-in is Drake's ``InverseDynamicsController`` (the law without the robust term); for
+    the observer bank see ``observer_bank``.  It is the lower bound of any
     Python ``LeafSystem`` in this diagram; if it misses a target ratio, so does every Python law.
 
 ``python_floor`` (in the first two cases)
