@@ -133,6 +133,7 @@ def DiscreteDisturbanceObserver_(T):
                 "commanded_acceleration", n)
             self._estimated_state = self.DeclareVectorInputPort("estimated_state", 2 * n)
             self._state_index = self.DeclareDiscreteState(2 * n)
+            self._state_group = int(self._state_index)   # converted once, not per sample
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
 
             def slice_output(name, k, scale):
@@ -193,7 +194,7 @@ def DiscreteDisturbanceObserver_(T):
                 # The same arithmetic in place, on the mutable view of the new state, which
                 # Drake pre-initializes to the current one: two pydrake calls and no
                 # concatenation fewer per sample (AutoDiffXd has no such view: the general path).
-                z = discrete_state.get_mutable_value(int(self._state_index))
+                z = discrete_state.get_mutable_value(self._state_group)
                 v = z[:n]
                 v += self._period * self._commanded_acceleration.Eval(context)
                 np.subtract(v, self._estimated_state.Eval(context)[n:], out=z[n:])
