@@ -20,7 +20,6 @@ the table but not stored, so a resume runs it again.
 from __future__ import annotations
 
 import importlib
-import logging
 import os
 import socket
 import sys
@@ -28,7 +27,6 @@ import tempfile
 import time
 import traceback
 from collections.abc import Iterable, Mapping, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,6 +38,8 @@ from ..atomic_io import atomic_write_json, check_output_dir, json_ready
 from ..experiments.registry import Experiment, UnknownExperimentError, experiments, get_experiment
 from ..experiments.runner import short_run
 from ..validation import check_positive
+from .cluster import (DEFAULT_SCHEDULER_TIMEOUT, SchedulerUnreachableError, check_workers,
+                      dask_client, default_workers)
 from .spec import SweepSpec
 from .store import ResultStore, RunRecord, canonical_json, run_key
 from .studies import Arm, Study, studies
@@ -51,14 +51,6 @@ __all__ = ["PlannedRun", "SweepPlan", "plan_sweep", "execute_run", "run_sweep", 
 
 #: Columns of the sweep table that are not parameters or metrics.
 RESERVED_COLUMNS = ("arm", "experiment", "sample", "status", "error", "elapsed", "key")
-
-
-def default_workers() -> int:
-    """The number of CPU cores this process may use."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover (not Linux)
-        return os.cpu_count() or 1
 
 
 def _import_all(modules: Iterable[str]) -> None:
@@ -253,53 +245,6 @@ def execute_run(experiment_id: str, params: Mapping[str, Any], imports: Sequence
     return outcome
 
 
-#: Seconds to wait for an existing scheduler (``--scheduler-timeout``) unless told otherwise.
-DEFAULT_SCHEDULER_TIMEOUT = 10.0
-#: Seconds to wait for the client's connection to a local cluster it has just started.
-_LOCAL_CONNECT_TIMEOUT = 60.0
-
-
-class SchedulerUnreachableError(ConnectionError):
-    """No connection to the Dask scheduler given by ``scheduler`` within the timeout."""
-
-
-def _connect(scheduler: str, timeout: float):
-    from distributed import Client
-
-    try:
-        return Client(scheduler, timeout=timeout, set_as_default=False)
-    except (OSError, TimeoutError) as err:  # refused, unknown host, no answer in time
-        raise SchedulerUnreachableError(
-            f"cannot connect to the Dask scheduler at {scheduler} within {timeout:g} s "
-            f"(--scheduler-timeout); is it running and reachable? ({type(err).__name__}: "
-            f"{err})") from err
-
-
-@contextmanager
-def _client(workers: int | None, scheduler: str | None, n_tasks: int, timeout: float):
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        with _connect(scheduler, timeout) as client:
-            yield client
-        return
-    import dask
-
-    n = max(1, min(workers or default_workers(), n_tasks))
-    # a worker holds only the run it executes: no run waits behind another on a busy worker
-    # while an idle one could take it, and a worker that dies takes no queued runs with it
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
-        # pydrake installs a root log handler at INFO; keep the scheduler's chatter out of it
-        logging.getLogger("distributed").setLevel(logging.WARNING)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR,
-                               # the scheduler's HTTP routes on a free port, not 8787
-                               scheduler_kwargs={"dashboard_address": ":0"})
-    with cluster, Client(cluster, timeout=max(timeout, _LOCAL_CONNECT_TIMEOUT),
-                         set_as_default=False) as client:
-        yield client
-
-
 _NOT_STORED = " (not stored: re-run on resume)"
 
 
@@ -478,8 +423,7 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
     """
     if workers is not None and scheduler:
         raise ValueError("give either workers (a local cluster) or scheduler, not both")
-    if workers is not None and (isinstance(workers, bool) or int(workers) != workers or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = check_workers(workers)
     check_positive("timeout (--scheduler-timeout)", timeout)
     plan = plan_sweep(experiment_id_or_study, grid=grid, samples=samples, n_samples=n_samples,
                       seed=seed, overrides=overrides, imports=imports)
@@ -505,7 +449,7 @@ def run_sweep(experiment_id_or_study: str | Study, *, grid: Mapping[str, Any] | 
               file=sys.stderr)
     lost: dict[str, str] = {}
     if todo:
-        with _client(workers, scheduler, len(todo), timeout) as client:
+        with dask_client(workers, scheduler, len(todo), timeout) as client:
             _execute(client, plan, todo, store, records, lost, imports, progress)
     df = build_table(plan, records, lost)
     write_summary(df, out, metrics=metrics, group=group, grid=list(plan.spec.grid), plots=plots)
