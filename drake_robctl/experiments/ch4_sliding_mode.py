@@ -361,11 +361,15 @@ _HOLD_METRICS = ("hold_error_median", "hold_error_q25", "hold_error_q75",
                  "hold_error_start_spread", "starts")
 _HOLD_UNITS = {"rho": "rad/s²", "rho_uncertainty_bound": "rad/s²",
                "torque_total_variation_hold": "N·m/s"} | dict.fromkeys(_HOLD_METRICS[:3], "rad")
+#: Rough wall seconds of one tracking run of a case (8 s simulated, controller at 20 µs); a
+#: case costs that times its default number of starts.
+_RUN_COST = 15.0
 
 
 def _experiment(suffix: str):
     p_scale, epsilon, section, figures = SLIDING_MODE_CASES[suffix]
     label = section.split("(")[1].rstrip(")")
+    starts = 1 if epsilon > 0.0 else 3  # pure switching: three starts show its spread
     # 8 s: the 2 s move and a 6 s hold; at 20 µs the error settles within ~1 s of the hold
     parameters = move_parameters(duration=8.0, link2_mass_scale=1.2, link2_inertia_scale=1.3,
                                  period=DEFAULT_PERIOD) + (
@@ -388,7 +392,7 @@ def _experiment(suffix: str):
                   "q_d(0) of the tracking runs (0: the exact start; the relay is discontinuous "
                   "at z = 0, so its runs start 1e-12 off, in seeded random directions)",
                   low=0.0, high=0.1),
-        Parameter("starts", 1 if epsilon > 0.0 else 3, "", "tracking runs, one per start "
+        Parameter("starts", starts, "", "tracking runs, one per start "
                   "direction (the metrics of the hold are statistics over them)", low=1, high=50),
         Parameter("start_seed", 0, "", "seed of the start directions", low=0, high=2**31 - 1),
         Parameter("reaching_velocity_error", 0.1, "rad/s", "initial velocity error of the "
@@ -414,7 +418,8 @@ def _experiment(suffix: str):
         metrics=JOINT_METRICS + _HOLD_METRICS + (
             "rho", "rho_uncertainty_bound", "boundary_layer", "switching_band",
             "predicted_error_reduction", "sliding_variable_hold_level",
-            "torque_total_variation_hold", "lyapunov_increase_outside_layer"))
+            "torque_total_variation_hold", "lyapunov_increase_outside_layer"),
+        cost=_RUN_COST * starts)
 
 
 for _suffix in SLIDING_MODE_CASES:

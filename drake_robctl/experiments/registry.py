@@ -134,6 +134,13 @@ class Experiment:
     ``schemes`` names the entries of :data:`drake_robctl.schemes.catalog.CATALOG` whose
     diagram the experiment simulates (their pictures stand beside its figures in the report);
     ``metric_units`` gives the unit of a metric where it has one.
+
+    Two hints for running many experiments at once (``robctl report --workers N``):
+    ``cost`` is the rough wall time of a run with the defaults, in seconds (only the order
+    of magnitude matters: a parallel report starts the costliest first, so that no long run is
+    left alone at the end); ``reads_runs`` names the experiments whose finished runs in the
+    same output folder this one reads, so a report starts it only once those of them it also
+    runs have finished, as their earlier place in the report order gives a serial report.
     """
 
     id: str
@@ -146,6 +153,8 @@ class Experiment:
     tags: tuple[str, ...] = field(default_factory=tuple)
     schemes: tuple[str, ...] = ()
     metric_units: Mapping[str, str] = field(default_factory=dict, hash=False)
+    cost: float = 1.0
+    reads_runs: tuple[str, ...] = ()
 
     def parameter(self, name: str) -> Parameter:
         for p in self.parameters:

@@ -8,7 +8,7 @@ An experiment is five parts, each a plain function, composed here into the regis
 * **study** ``study(params) -> result``: builds the block scheme through
   :mod:`drake_robctl.schemes`, simulates it and returns what was computed (logs, scheme,
   trajectory, ...), no files written (an experiment that collects other experiments' finished
-  runs, such as ``spbm-tables``, declares ``reads_runs=True`` and gets
+  runs, such as ``spbm-tables``, names them in ``reads_runs`` and gets
   ``study(params, ctx)``, ``ctx`` telling where the runs are);
 * **measure** ``measure(result, params) -> dict``: the metrics, a flat mapping of names to
   numbers;
@@ -38,8 +38,9 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
                       figures: Callable[[Any, dict, Any], None] | None = None,
                       record: Callable[[Any, dict, Any], None] | None = None,
                       metrics: tuple[str, ...] = (), tags: tuple[str, ...] = (),
-                      reads_runs: bool = False, schemes: tuple[str, ...] = (),
-                      metric_units: Mapping[str, str] | None = None) -> Experiment:
+                      reads_runs: tuple[str, ...] = (), schemes: tuple[str, ...] = (),
+                      metric_units: Mapping[str, str] | None = None,
+                      cost: float = 1.0) -> Experiment:
     """Register an experiment made of a study, its metrics, figures and recorded signals.
 
     Parameters
@@ -48,7 +49,7 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
         As :class:`~drake_robctl.experiments.registry.Experiment`.
     parameters : tuple of Parameter
     study : callable
-        ``study(params) -> result`` (``study(params, ctx)`` with ``reads_runs``).
+        ``study(params) -> result`` (``study(params, ctx)`` when ``reads_runs`` is not empty).
     measure : callable
         ``measure(result, params) -> metrics``.
     figures : callable, optional
@@ -58,14 +59,18 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
     metrics : tuple of str
         The metric names the experiment guarantees.
     tags : tuple of str
-    reads_runs : bool
-        The study reads finished runs of other experiments beside this run's folder
-        (``ctx.out_dir.parent``) and is called as ``study(params, ctx)``.
+    reads_runs : tuple of str
+        Ids of the experiments whose finished runs the study reads beside this run's folder
+        (``ctx.out_dir.parent``); when not empty the study is called as
+        ``study(params, ctx)``, and a parallel report starts this experiment after those.
     schemes : tuple of str
         Names of the catalog block schemes (:data:`drake_robctl.schemes.catalog.CATALOG`)
         the study simulates; the report shows their pictures beside the figures.
     metric_units : mapping, optional
         ``{metric: unit}`` for the metrics that have a unit.
+    cost : float
+        Rough wall seconds of a run with the defaults; a parallel report starts the
+        costliest experiments first.
 
     Returns
     -------
@@ -92,4 +97,5 @@ def define_experiment(*, id: str, title: str, source: str, description: str,
     run.__doc__ = f"Run experiment {id!r}: study, measure, record, figures."
     return register(Experiment(id=id, title=title, source=source, description=description,
                                parameters=parameters, run=run, metrics=metrics, tags=tags,
-                               schemes=tuple(schemes), metric_units=dict(metric_units or {})))
+                               schemes=tuple(schemes), metric_units=dict(metric_units or {}),
+                               cost=float(cost), reads_runs=tuple(reads_runs)))

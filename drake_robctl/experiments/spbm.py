@@ -408,6 +408,9 @@ _INCH_METRICS |= {f"{kind}_{c}_{m}": "in" for kind in ("vertical", "circle")
 _INCH_METRICS |= {"max_constraint_gap_m": "m", "final_kp_diag_mean": "N/m",
                   "final_kd_diag_mean": "N·s/m"}
 
+#: Rough wall seconds of a study case (31-36 s simulated on the closed-chain SAP plant).
+_CASE_COST = 50.0
+
 for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
     _figs = "Figs. 6-13" if _kind == "vertical" else "Figs. 14-19"
     define_experiment(
@@ -429,7 +432,7 @@ for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
         parameters=_case_parameters(_kind, _ctrl), study=_case(_kind, _ctrl),
         measure=measure_case, record=_record, figures=_figures,
         metrics=VERTICAL_METRICS if _kind == "vertical" else CIRCLE_METRICS,
-        schemes=(f"spbm_fig5_{_ctrl}",), metric_units=_INCH_METRICS)
+        schemes=(f"spbm_fig5_{_ctrl}",), metric_units=_INCH_METRICS, cost=_CASE_COST)
 
 
 # ---------------------------------------------------------------------------- spbm-tables
@@ -549,8 +552,9 @@ define_experiment(
                   "found in the output folder"),
     ),
     study=_tables_study, measure=_tables_measure, record=_tables_record,
-    figures=_tables_figures, reads_runs=True, metrics=_TABLE_METRICS,
-    schemes=("spbm_fig5_fixed", "spbm_fig5_adaptive"), metric_units=_INCH_METRICS)
+    figures=_tables_figures, reads_runs=TABLE_CASES, metrics=_TABLE_METRICS,
+    schemes=("spbm_fig5_fixed", "spbm_fig5_adaptive"), metric_units=_INCH_METRICS,
+    cost=len(TABLE_CASES) * _CASE_COST)  # when it finds no finished case to reuse
 
 
 # ---------------------------------------------------------------------------- claims
