@@ -3,21 +3,25 @@
 :func:`dask_client` gives a :class:`distributed.Client` either of a local cluster (one
 single-threaded worker process per core, at most one per task, each holding only the task it
 executes) or of an existing scheduler; leaving the block closes the local cluster and its
-worker processes, also on Ctrl-C or SIGTERM.  :func:`check_workers` is the one check of a
-``workers`` / ``--workers`` value.  Nothing here imports pandas, and Dask only when a client
-is made.
+worker processes, also on Ctrl-C or SIGTERM (only the client acts on Ctrl-C: see
+:func:`dask_setup`).  :func:`task_outcome` reads a finished task, :func:`check_workers` is
+the one check of a ``workers`` / ``--workers`` value.  Nothing here imports pandas, and Dask
+only when a client is made.
 """
 
 from __future__ import annotations
 
+import importlib
 import logging
 import math
 import numbers
 import os
+import signal
+from collections.abc import Iterable
 from contextlib import contextmanager
 
 __all__ = ["DEFAULT_SCHEDULER_TIMEOUT", "SchedulerUnreachableError", "check_workers",
-           "dask_client", "default_workers"]
+           "dask_client", "dask_setup", "default_workers", "import_modules", "task_outcome"]
 
 #: Seconds to wait for an existing scheduler (``--scheduler-timeout``) unless told otherwise.
 DEFAULT_SCHEDULER_TIMEOUT = 10.0
@@ -36,7 +40,16 @@ def default_workers() -> int:
 def check_workers(workers, name: str = "workers (--workers)") -> int | None:
     """Return ``workers`` as an int >= 1 (None stays None: the number of cores).
 
-    Text (from the command line) is parsed.
+    Parameters
+    ----------
+    workers : int, str or None
+        The value; text (from the command line) is parsed, a whole float is accepted.
+    name : str
+        How the message names it.
+
+    Returns
+    -------
+    int or None
 
     Raises
     ------
@@ -57,6 +70,22 @@ def check_workers(workers, name: str = "workers (--workers)") -> int | None:
     return int(value)
 
 
+def import_modules(modules: Iterable[str]) -> None:
+    """Import ``modules`` in this process (the client): they register experiments or studies
+    that the catalog does not (the workers import them again before their tasks).
+
+    Raises
+    ------
+    ValueError
+        For a module that cannot be imported, naming it (``--import``).
+    """
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError as err:
+            raise ValueError(f"--import {name!r}: {err}") from err
+
+
 class SchedulerUnreachableError(ConnectionError):
     """No connection to the Dask scheduler given by ``scheduler`` within the timeout."""
 
@@ -71,6 +100,17 @@ def _connect(scheduler: str, timeout: float):
             f"cannot connect to the Dask scheduler at {scheduler} within {timeout:g} s "
             f"(--scheduler-timeout); is it running and reachable? ({type(err).__name__}: "
             f"{err})") from err
+
+
+def dask_setup(worker) -> None:
+    """Set up a worker process of the local cluster (Dask calls it first): ignore SIGINT.
+
+    Ctrl-C in a terminal reaches every process of the terminal's process group, the workers
+    too.  Only the client acts on it: it cancels the runs and closes the cluster, which stops
+    the workers, instead of each worker printing a ``KeyboardInterrupt`` traceback of its own
+    while its run goes on.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextmanager
@@ -116,8 +156,29 @@ def dask_client(workers: int | None, scheduler: str | None, n_tasks: int,
         logging.getLogger("distributed").setLevel(logging.WARNING)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR,
+                               preload=[__name__],  # dask_setup: only the client gets Ctrl-C
                                # the scheduler's HTTP routes on a free port, not 8787
                                scheduler_kwargs={"dashboard_address": ":0"})
     with cluster, Client(cluster, timeout=max(timeout, _LOCAL_CONNECT_TIMEOUT),
                          set_as_default=False) as client:
         yield client
+
+
+def task_outcome(future) -> tuple[object | None, str]:
+    """The value of a finished task, or None and why it has none.
+
+    A task is without a value when the cluster cancelled it or its worker died (Dask's
+    ``KilledWorker``), when its result was lost, or when it raised (the tasks of sweeps and of
+    the report catch their own errors, so that is the infrastructure's failure too).
+
+    Returns
+    -------
+    tuple
+        ``(value, "")`` or ``(None, "Type: message")``.
+    """
+    if future.status == "cancelled":
+        return None, "CancelledError: the run was cancelled by the cluster"
+    try:
+        return future.result(), ""
+    except Exception as err:  # noqa: BLE001  (KilledWorker, a lost result, a comm error)
+        return None, f"{type(err).__name__}: {err}"

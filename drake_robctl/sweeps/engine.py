@@ -26,7 +26,7 @@ import sys
 import tempfile
 import time
 import traceback
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,7 +39,7 @@ from ..experiments.registry import Experiment, UnknownExperimentError, experimen
 from ..experiments.runner import short_run
 from ..validation import check_positive
 from .cluster import (DEFAULT_SCHEDULER_TIMEOUT, SchedulerUnreachableError, check_workers,
-                      dask_client, default_workers)
+                      dask_client, default_workers, import_modules, task_outcome)
 from .spec import SweepSpec
 from .store import ResultStore, RunRecord, canonical_json, run_key
 from .studies import Arm, Study, studies
@@ -51,20 +51,6 @@ __all__ = ["PlannedRun", "SweepPlan", "plan_sweep", "execute_run", "run_sweep", 
 
 #: Columns of the sweep table that are not parameters or metrics.
 RESERVED_COLUMNS = ("arm", "experiment", "sample", "status", "error", "elapsed", "key")
-
-
-def _import_all(modules: Iterable[str]) -> None:
-    for name in modules:
-        importlib.import_module(name)
-
-
-def import_modules(modules: Iterable[str]) -> None:
-    """Import ``modules`` here (the client); a missing one is a ValueError naming it."""
-    for name in modules:
-        try:
-            importlib.import_module(name)
-        except ImportError as err:
-            raise ValueError(f"--import {name!r}: {err}") from err
 
 
 @dataclass(frozen=True)
@@ -230,7 +216,8 @@ def execute_run(experiment_id: str, params: Mapping[str, Any], imports: Sequence
     try:
         from ..experiments.runner import run_experiment
 
-        _import_all(imports)
+        for name in imports:  # an ImportError here is this worker's, reported as it is
+            importlib.import_module(name)
         get_experiment(experiment_id)  # the catalog's imports are not part of the run's time
     except Exception as err:  # noqa: BLE001
         return failed(err, setup_error=True)
@@ -250,12 +237,9 @@ _NOT_STORED = " (not stored: re-run on resume)"
 
 def _outcome(future) -> tuple[dict | None, str]:
     """The task's outcome, or None and why there is none (a worker died, cancelled, ...)."""
-    if future.status == "cancelled":
-        return None, "CancelledError: the run was cancelled by the cluster" + _NOT_STORED
-    try:
-        outcome = future.result()
-    except Exception as err:  # noqa: BLE001  (KilledWorker, a lost result, a comm error)
-        return None, f"{type(err).__name__}: {err}" + _NOT_STORED
+    outcome, why = task_outcome(future)
+    if outcome is None:
+        return None, why + _NOT_STORED
     if outcome["version"] != __version__:
         return None, (f"VersionMismatch: worker {outcome['worker']} runs drake_robctl "
                       f"{outcome['version']}, this client {__version__}" + _NOT_STORED)
