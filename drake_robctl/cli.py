@@ -5,7 +5,8 @@
     robctl list                              registered experiments
     robctl show ID                           parameters (defaults, units), metrics, claims
     robctl run ID [--set k=v ...] [--out D]  run one experiment into D/ID
-    robctl report [--out D] [--only ID ...]  run everything, write D/index.html
+    robctl report [--out D] [--only ID ...] [--workers N]
+                                             run everything (N at once), write D/index.html
     robctl diagrams [--out D]                render every block scheme to D/*.svg, *.png
     robctl sweep ID [--grid k=v1,v2] [--sample k=dist --samples N] [--scheduler ADDR]
                                              parameter sweep / Monte-Carlo study on Dask
@@ -95,12 +96,16 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
+    from .sweeps.cluster import check_workers
+
+    workers = check_workers(args.workers, "--workers")
     check_output_dir(args.out)
     from .report import build_report
 
     rep = build_report(args.out, only=args.only, overrides=_parse_sets(args.set),
                        resume=not args.force, animate=not args.no_animation,
-                       studies=False if args.no_studies else None)
+                       studies=False if args.no_studies else None, workers=workers,
+                       imports=args.imports)
     held = sum(1 for c in rep.claims if c["holds"])
     judged = sum(1 for c in rep.claims if not c["measured"].startswith("not run:"))
     print(f"wrote {rep.index}: {len(rep.results)} experiments, {len(rep.failures)} failed; "
@@ -146,6 +151,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-animation", action="store_true")
     p.add_argument("--no-studies", action="store_true",
                    help="skip the robustness studies (run by default in a full report)")
+    p.add_argument("--workers", default=None, metavar="N",
+                   help="experiments run at once, each in a worker process of a local Dask "
+                        "cluster, the longest first (default: the number of cores, but one "
+                        "after another in this process for a few quick ones, as with 1)")
+    p.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE",
+                   help="module to import (here and in the workers) that registers experiments")
     p.set_defaults(func=_cmd_report)
     p = sub.add_parser("diagrams", help="render every block scheme as SVG and PNG with an index")
     p.add_argument("--out", default="diagrams")

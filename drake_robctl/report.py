@@ -4,19 +4,24 @@ from __future__ import annotations
 
 import contextlib
 import html
+import importlib
 import os
 import sys
 import traceback
 import warnings
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from tqdm.auto import tqdm
 
 from . import __version__
 from .atomic_io import atomic_write_json, atomic_write_text
-from .experiments.registry import ClaimResult, claims, experiments, get_experiment
-from .experiments.runner import RunResult, run_experiment
+from .experiments.registry import (ClaimResult, Experiment, UnknownExperimentError, claims,
+                                   experiments, get_experiment)
+from .experiments.runner import (RunResult, is_up_to_date, load_result, remove_stale_staging,
+                                 run_experiment)
 from .schemes.catalog import SCHEMES
 from .schemes.picture import write_scheme_pictures
 from .sweeps.studies import get_study, studies
@@ -33,13 +38,14 @@ class ReportResult:
     studies: dict
 
 
-def _run_studies(out: Path, progress: bool, failures: dict) -> dict:
+def _run_studies(out: Path, progress: bool, failures: dict, workers: int | None = None) -> dict:
     from .sweeps.engine import run_sweep  # pandas and Dask, only when studies run
 
     tables = {}
     for study in studies():
         try:
-            tables[study.id] = run_sweep(study.id, out=out / "studies" / study.id, progress=progress)
+            tables[study.id] = run_sweep(study.id, out=out / "studies" / study.id, workers=workers,
+                                         progress=progress)
         except KeyboardInterrupt:
             raise
         except Exception:
@@ -324,20 +330,214 @@ def _scheme_pictures(results: dict, out: Path, resume: bool, failures: dict) -> 
 
 
 @contextlib.contextmanager
-def _warnings_as_lines(experiment_id: str):
+def _warnings_as_lines(experiment_id: str, write: Callable[[str], None] | None = None):
     """Inside the block, a warning is one line ``<experiment>: <Category>: <message>`` written
-    above the progress bar (``tqdm.write``), not Python's two-line form glued to the bar."""
+    above the progress bar (``tqdm.write``), not Python's two-line form glued to the bar.
+
+    ``write`` receives each line instead (a worker of a parallel report collects them, and
+    the report writes them above its bar when the experiment comes back).
+    """
     def show(message, category, filename, lineno, file=None, line=None):
-        tqdm.write(f"{experiment_id}: {category.__name__}: {message}", file=sys.stderr)
+        text = f"{experiment_id}: {category.__name__}: {message}"
+        if write is None:
+            tqdm.write(text, file=sys.stderr)
+        else:
+            write(text)
 
     with warnings.catch_warnings():
         warnings.showwarning = show
         yield
 
 
+def _overrides_of(exp: Experiment, overrides: Mapping[str, Any] | None) -> dict:
+    """The report's overrides that ``exp`` has a parameter for."""
+    names = {p.name for p in exp.parameters}
+    return {k: v for k, v in (overrides or {}).items() if k in names}
+
+
+def _run_here(exp: Experiment, overrides: dict, out: Path, animate: bool, resume: bool,
+              write: Callable[[str], None] | None = None) -> tuple[RunResult | None, str]:
+    """Run one experiment in this process: its result, or None and the traceback text."""
+    try:
+        with _warnings_as_lines(exp.id, write):
+            return run_experiment(exp.id, overrides, out, animate=animate, resume=resume), ""
+    except Exception:  # Ctrl-C and SIGTERM are no Exception: they stop the report
+        return None, traceback.format_exc(limit=6)
+
+
+def _run_in_worker(experiment_id: str, overrides: Mapping[str, Any], out: str, animate: bool,
+                  resume: bool, imports: Sequence[str] = ()) -> dict:
+    """Run one experiment of a parallel report in this process (the Dask task).
+
+    Imports ``imports`` (modules that register experiments the catalog does not), then runs
+    :func:`~drake_robctl.experiments.runner.run_experiment` into ``out`` as a serial report
+    does; any error, that of an import included, is caught and returned as its traceback text.
+
+    Returns
+    -------
+    dict
+        ``result`` (the :class:`~drake_robctl.experiments.runner.RunResult`, or None),
+        ``error`` (the traceback, or ``""``), ``warnings`` (the one-line warnings of the
+        run, ``<experiment>: <Category>: <message>``) and ``unknown`` (True if this process
+        does not know the experiment: it was registered in the client only).
+    """
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    lines: list[str] = []
+    outcome = {"result": None, "error": "", "warnings": lines, "unknown": False}
+    try:
+        for name in imports:
+            importlib.import_module(name)
+        exp = get_experiment(experiment_id)
+    except UnknownExperimentError:
+        return outcome | {"unknown": True}
+    except Exception:
+        return outcome | {"error": traceback.format_exc(limit=6)}
+    outcome["result"], outcome["error"] = _run_here(exp, dict(overrides), Path(out), animate,
+                                                    resume, lines.append)
+    return outcome
+
+
+def _schedule(todo: list[Experiment]) -> tuple[list[Experiment], dict[str, set[str]]]:
+    """The experiments in the order to start them, costliest first (ties: report order), and
+    for each the ones it must wait for: those of ``todo`` before it whose runs it reads."""
+    position = {exp.id: i for i, exp in enumerate(todo)}
+    waits = {exp.id: {x for x in exp.reads_runs if position.get(x, len(todo)) < position[exp.id]}
+             for exp in todo}
+    return sorted(todo, key=lambda exp: (-exp.cost, position[exp.id])), waits
+
+
+def _run_parallel(todo: list[Experiment], overrides: Mapping[str, Any] | None, out: Path,
+                  animate: bool, resume: bool, workers: int, imports: Sequence[str], bar,
+                  done: dict[str, RunResult], failures: dict[str, str]) -> list[Experiment]:
+    """Run ``todo`` on a local Dask cluster of ``workers`` processes, ``workers`` at a time.
+
+    The client submits an experiment whenever a worker is free, the costliest first among
+    those whose read runs are done; each one comes back as it finishes, into ``done`` or
+    ``failures``.  Returns the experiments that the workers do not know (registered in this
+    process only, not by the catalog or ``imports``), for the caller to run here.  On any
+    exception here (Ctrl-C, SIGTERM) the runs in flight are cancelled, the cluster and its
+    processes are closed, and the staging folders of the killed runs are removed; the finished
+    runs stay in ``out``.
+    """
+    from distributed import as_completed
+
+    from .sweeps.cluster import dask_client, task_outcome
+
+    queue, waits = _schedule(todo)
+    by_future: dict = {}
+    started: list[str] = []
+    unknown: list[Experiment] = []
+    try:
+        with dask_client(workers, None, len(todo)) as client:
+            finished = as_completed(loop=client.loop)
+
+            def submit() -> None:
+                while len(by_future) < workers:
+                    exp = next((e for e in queue if not waits[e.id]), None)
+                    if exp is None:
+                        return
+                    queue.remove(exp)
+                    future = client.submit(_run_in_worker, exp.id, _overrides_of(exp, overrides),
+                                           str(out), animate, resume, tuple(imports),
+                                           key=f"robctl-report-{exp.id}", pure=False, retries=0)
+                    by_future[future] = exp.id
+                    started.append(exp.id)
+                    finished.add(future)
+
+            try:
+                submit()
+                for future in finished:
+                    exp_id = by_future.pop(future)
+                    outcome, why = task_outcome(future)
+                    future.release()
+                    if outcome is not None and outcome["unknown"]:
+                        unknown.append(get_experiment(exp_id))  # counted when it has run
+                    else:
+                        if outcome is None:
+                            failures[exp_id] = f"{why} (the worker running {exp_id} was lost)"
+                        else:
+                            for line in outcome["warnings"]:
+                                tqdm.write(line, file=sys.stderr)
+                            if outcome["result"] is not None:
+                                done[exp_id] = outcome["result"]
+                            else:
+                                failures[exp_id] = outcome["error"]
+                        bar.set_postfix_str(f"{'failed' if exp_id in failures else 'finished'} "
+                                            f"{exp_id}", refresh=False)
+                        bar.update(1)
+                    for w in waits.values():
+                        w.discard(exp_id)
+                    submit()
+            except BaseException:
+                client.cancel(list(by_future), force=True)
+                raise
+    finally:
+        # a run killed with its worker could not remove its staging folder; its process is
+        # gone now, so remove_stale_staging takes it (a finished run's folder is in place)
+        for exp_id in started:
+            remove_stale_staging(exp_id, out)
+    return sorted(unknown, key=todo.index)
+
+
+#: Expected seconds of work (the sum of the cost hints of the experiments to run) from which
+#: a report run with the default number of workers starts them: below it, starting the
+#: cluster (~5 s, and each worker's first run pays its imports again) costs more than it saves.
+PARALLEL_MIN_COST = 20.0
+
+
+def _run_experiments(chosen: list[Experiment], overrides: Mapping[str, Any] | None, out: Path,
+                     animate: bool, resume: bool, workers: int | None, imports: Sequence[str],
+                     progress: bool) -> tuple[dict[str, RunResult], dict[str, str]]:
+    """Run ``chosen``; their results and failures, each in the order of ``chosen``."""
+    from .sweeps.cluster import default_workers
+
+    done: dict[str, RunResult] = {}
+    failures: dict[str, str] = {}
+    todo = chosen
+    if workers != 1:  # the finished runs are read here: no cluster to find that all are done
+        todo = []
+        for exp in chosen:
+            try:
+                params = exp.resolve(_overrides_of(exp, overrides))
+                if resume and is_up_to_date(exp.id, params, out):
+                    done[exp.id] = load_result(exp.id, out)
+                    continue
+            except Exception:
+                failures[exp.id] = traceback.format_exc(limit=6)
+                continue
+            todo.append(exp)
+        if workers is None:
+            worth_it = sum(exp.cost for exp in todo) >= PARALLEL_MIN_COST
+            workers = default_workers() if worth_it else 1
+        workers = min(workers, len(todo))
+    bar = tqdm(total=len(chosen), initial=len(chosen) - len(todo), unit="exp",
+               desc="report" if workers <= 1 else f"report ({workers} workers)",
+               disable=not progress)
+    try:
+        if workers > 1:
+            # an experiment registered in this process only (not by the catalog or imports)
+            # is unknown to the workers: it runs here afterwards
+            todo = _run_parallel(todo, overrides, out, animate, resume, workers, imports, bar,
+                                 done, failures)
+        for exp in todo:
+            bar.set_postfix_str(exp.id)
+            result, error = _run_here(exp, _overrides_of(exp, overrides), out, animate, resume)
+            if result is not None:
+                done[exp.id] = result
+            else:
+                failures[exp.id] = error
+            bar.update(1)
+    finally:
+        bar.close()
+    order = [exp.id for exp in chosen]
+    return ({i: done[i] for i in order if i in done},
+            {i: failures[i] for i in order if i in failures})
+
+
 def build_report(out: str | Path = "report", *, only: list[str] | None = None,
                  overrides: dict | None = None, resume: bool = True, animate: bool = True,
-                 progress: bool = True, studies: bool | None = None) -> ReportResult:
+                 progress: bool = True, studies: bool | None = None, workers: int | None = None,
+                 imports: Sequence[str] = ()) -> ReportResult:
     """Run every registered experiment (or ``only`` these) and write ``out/index.html``.
 
     Parameters
@@ -352,36 +552,64 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
     resume : bool
         Skip experiments whose finished outputs with the same parameters are already in ``out``.
     animate, progress : bool
-        Write animations; show a progress bar.
+        Write animations; show a progress bar (over the experiments, as they finish).
     studies : bool, optional
         Run the registered robustness studies (:mod:`drake_robctl.sweeps`, resumable) and show
         their plots; default: only for a full report (no ``only``, no ``overrides``).
+    workers : int, optional
+        Experiments run at once (``--workers``), each in a worker process of a local Dask
+        cluster (:mod:`drake_robctl.sweeps.cluster`); the studies' sweeps use as many.  The
+        costliest experiments (by :attr:`Experiment.cost
+        <drake_robctl.experiments.registry.Experiment.cost>`) start first; one that reads
+        other experiments' runs (``reads_runs``) starts after them.  With 1, or when only one
+        experiment is left to run, they run one after another in this process.  Default: the
+        number of cores, unless the experiments left to run are expected to take less than
+        :data:`PARALLEL_MIN_COST` seconds in all (a quick ``only``), which run here.  The
+        outputs, the page and ``claims.json`` are the same for any number of workers.
+    imports : sequence of str
+        Modules to import, here and in the workers, before running (they register experiments
+        that the catalog does not).
 
+    Returns
+    -------
+    ReportResult
+        The page, the results and failures (each in report order), the judged claims and the
+        studies' tables.
+
+    Raises
+    ------
+    UnknownExperimentError
+        For an id of ``only`` that is not registered.
+    ValueError
+        For a ``workers`` that is not an integer >= 1, or a module of ``imports`` that does
+        not import.
+    KeyboardInterrupt
+        After stopping the runs in flight (their workers are terminated, their staging folders
+        removed); the finished experiments are kept in ``out`` for a resume.
+
+    Notes
+    -----
     The page has a table of contents by document and chapter, the judged claims (each linked
     to its experiments; claims whose experiments did not run are counted and listed apart),
     and for each experiment its claims, parameters and metrics with units, the pictures of its
     block schemes (``out/schemes/<name>.svg``) beside its figures, and its Meshcat animation.
+    A failed experiment is listed with its traceback (also in ``failures.json``) and does not
+    stop the others.  The workers are new processes: in a script, call this under
+    ``if __name__ == "__main__":``, as any multiprocessing code; an experiment registered in
+    this process only (not by the catalog or a module of ``imports``) runs here, after the
+    others.
     """
+    from .sweeps.cluster import check_workers, import_modules
+
+    workers = check_workers(workers)
+    import_modules(imports)
     out = Path(out)
     chosen = [get_experiment(i) for i in only] if only else experiments()
-    results: dict[str, RunResult] = {}
-    failures: dict[str, str] = {}
-    bar = tqdm(chosen, desc="report", unit="exp", disable=not progress)
-    for exp in bar:
-        bar.set_postfix_str(exp.id)
-        names = {p.name for p in exp.parameters}
-        exp_over = {k: v for k, v in (overrides or {}).items() if k in names}
-        try:
-            with _warnings_as_lines(exp.id):
-                results[exp.id] = run_experiment(exp.id, exp_over, out, animate=animate,
-                                                 resume=resume)
-        except KeyboardInterrupt:
-            raise
-        except Exception:
-            failures[exp.id] = traceback.format_exc(limit=6)
+    results, failures = _run_experiments(chosen, overrides, out, animate, resume, workers,
+                                         imports, progress)
     if studies is None:
         studies = not only and not overrides
-    tables = _run_studies(out, progress, failures) if studies else {}
+    tables = _run_studies(out, progress, failures, workers) if studies else {}
     claim_rows = judge_claims({k: r.metrics for k, r in results.items()} | tables,
                               failed={k.removeprefix("study ") for k in failures})
     scheme_files = _scheme_pictures(results, out, resume, failures)
