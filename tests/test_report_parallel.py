@@ -54,12 +54,15 @@ def _no_cluster(*args, **kwargs):
 
 
 @pytest.mark.timeout(240)
-def test_parallel_report_writes_what_the_serial_one_writes_and_resumes(tmp_path, monkeypatch):
+def test_parallel_report_writes_what_the_serial_one_writes_and_resumes(tmp_path, monkeypatch,
+                                                                       capfd):
     serial, parallel = tmp_path / "serial", tmp_path / "parallel"
-    a = build_report(serial, only=ONLY, overrides=QUICK, animate=False, progress=False,
-                     workers=1)
-    b = build_report(parallel, only=ONLY, overrides=QUICK, animate=False, progress=False,
-                     workers=2)
+    a = build_report(serial, only=ONLY, overrides=QUICK, progress=False, workers=1)
+    b = build_report(parallel, only=ONLY, overrides=QUICK, progress=False, workers=2)
+    # the workers' stderr is this process's: nothing there, not even when they exit (a
+    # Meshcat destroyed in another thread than its own aborted them with a C++ assertion)
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "terminate called" not in err, err
     assert not a.failures and not b.failures
     assert list(a.results) == list(b.results) == ONLY  # report order, not completion order
     # the experiments ran in the workers, not here
@@ -73,8 +76,7 @@ def test_parallel_report_writes_what_the_serial_one_writes_and_resumes(tmp_path,
     assert not list(parallel.glob(".*.tmp-*"))  # no staging folder left
     # a second report finds every run finished: nothing runs, no cluster is started
     monkeypatch.setattr(cluster, "dask_client", _no_cluster)
-    again = build_report(parallel, only=ONLY, overrides=QUICK, animate=False, progress=False,
-                         workers=2)
+    again = build_report(parallel, only=ONLY, overrides=QUICK, progress=False, workers=2)
     assert all(r.skipped for r in again.results.values()) and list(again.results) == ONLY
     assert again.claims == b.claims
 

@@ -1,7 +1,7 @@
 """Self-contained Meshcat HTML animations of a plant moving along logged positions.
 
-One :class:`~pydrake.geometry.Meshcat` server is shared per process (each instance holds a
-port); every animation clears it, replays the positions through a
+One :class:`~pydrake.geometry.Meshcat` server is shared per thread (each instance holds a
+port; Drake requires it to be destroyed in the thread that made it); every animation clears it, replays the positions through a
 :class:`~pydrake.geometry.MeshcatVisualizer` into a recording, and exports
 ``Meshcat.StaticHtml()`` (which embeds the viewer, so the file opens offline).
 
@@ -13,6 +13,7 @@ announcement is silenced, since the user only gets the static HTML files.
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -30,21 +31,26 @@ from ..atomic_io import atomic_write_text
 
 __all__ = ["shared_meshcat", "animation_html", "write_animation"]
 
-_MESHCAT: Meshcat | None = None
+_SHARED = threading.local()
 
 
 def shared_meshcat() -> Meshcat:
-    """The process-wide Meshcat instance (created on first use, on localhost, quietly)."""
-    global _MESHCAT
-    if _MESHCAT is None:
+    """This thread's Meshcat instance (created on first use, on localhost, quietly).
+
+    One per thread, not per process: Drake aborts the process if a Meshcat is destroyed in
+    another thread than the one that made it, and a worker of a parallel report or sweep runs
+    its experiments in a thread of its own.  A thread's instance goes with the thread.
+    """
+    meshcat = getattr(_SHARED, "meshcat", None)
+    if meshcat is None:
         drake_log = logging.getLogger("drake")  # pydrake routes Drake's log here
         level = drake_log.level
         drake_log.setLevel(logging.WARNING)  # only the "listening at ..." line is INFO
         try:
-            _MESHCAT = Meshcat(MeshcatParams(host="localhost"))
+            meshcat = _SHARED.meshcat = Meshcat(MeshcatParams(host="localhost"))
         finally:
             drake_log.setLevel(level)
-    return _MESHCAT
+    return meshcat
 
 
 def _frame_times(times: np.ndarray, fps: float) -> np.ndarray:
