@@ -26,7 +26,8 @@ from .schemes.catalog import SCHEMES
 from .schemes.picture import write_scheme_pictures
 from .sweeps.studies import get_study, studies
 
-__all__ = ["CHAPTERS", "DOCUMENTS", "ReportResult", "build_report", "judge_claims"]
+__all__ = ["CHAPTERS", "DOCUMENTS", "PARALLEL_MIN_COST", "ReportResult", "build_report",
+           "judge_claims"]
 
 
 @dataclass(frozen=True)
@@ -559,8 +560,8 @@ def build_report(out: str | Path = "report", *, only: list[str] | None = None,
     workers : int, optional
         Experiments run at once (``--workers``), each in a worker process of a local Dask
         cluster (:mod:`drake_robctl.sweeps.cluster`); the studies' sweeps use as many.  The
-        costliest experiments (by :attr:`Experiment.cost
-        <drake_robctl.experiments.registry.Experiment.cost>`) start first; one that reads
+        costliest experiments (by their ``cost`` hint, see
+        :class:`~drake_robctl.experiments.registry.Experiment`) start first; one that reads
         other experiments' runs (``reads_runs``) starts after them.  With 1, or when only one
         experiment is left to run, they run one after another in this process.  Default: the
         number of cores, unless the experiments left to run are expected to take less than
