@@ -96,9 +96,10 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from .sweeps.cluster import check_workers
+    from .sweeps.cluster import check_workers, import_modules
 
     workers = check_workers(args.workers, "--workers")
+    import_modules(args.imports)  # bad input before --out is made
     check_output_dir(args.out)
     from .report import build_report
 

@@ -180,6 +180,14 @@ def test_a_bad_workers_value_is_one_line_naming_it_with_exit_code_2(value, tmp_p
         build_report(tmp_path / "r", only=["ch1-line-q5-0"], workers=0)
 
 
+def test_an_import_that_fails_is_one_line_with_exit_code_2(tmp_path, capsys):
+    code = cli.main(["report", "--import", "no_such_module_here", "--out", str(tmp_path / "r")])
+    assert code == 2
+    assert capsys.readouterr().err == ("robctl: error: --import 'no_such_module_here': No module "
+                                       "named 'no_such_module_here'\n")
+    assert not (tmp_path / "r").exists()
+
+
 def _live_in_group(pgid: int) -> list[psutil.Process]:
     live = []
     for proc in psutil.process_iter(["status"]):
