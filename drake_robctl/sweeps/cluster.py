@@ -113,6 +113,23 @@ def dask_setup(worker) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+#: Dask settings of the local cluster.  A worker holds only the run it executes: no run waits
+#: behind another on a busy worker while an idle one could take it, and a worker that dies
+#: takes no queued runs with it.  The rest is for a dashboard nobody opens, paid for by the
+#: runs: the statistical profiler's thread samples the run's stack every 10 ms, taking the GIL
+#: from it each time (a 12 s run took 17-19 s on a busy machine, 13.6 s without it), and the
+#: event-loop health checks (every 20 ms), system monitor (0.5 s) and memory monitor (0.1 s)
+#: of the scheduler, nannies and workers kept 0.12 of a core busy while the runs slept (0.02
+#: with these intervals).
+_LOCAL_CONFIG = {
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
+
+
 @contextmanager
 def dask_client(workers: int | None, scheduler: str | None, n_tasks: int,
                 timeout: float = DEFAULT_SCHEDULER_TIMEOUT):
@@ -149,13 +166,15 @@ def dask_client(workers: int | None, scheduler: str | None, n_tasks: int,
     import dask
 
     n = max(1, min(workers or default_workers(), n_tasks))
-    # a worker holds only the run it executes: no run waits behind another on a busy worker
-    # while an idle one could take it, and a worker that dies takes no queued runs with it
-    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+    with dask.config.set(_LOCAL_CONFIG):
         # pydrake installs a root log handler at INFO; keep the scheduler's chatter out of it
         logging.getLogger("distributed").setLevel(logging.WARNING)
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR,
+                               dashboard_address=None,
+                               # a worker logs a heartbeat that found the scheduler closing as
+                               # an ERROR with a traceback, under the bar; what a run needs to
+                               # say comes back with it (its error, or KilledWorker)
+                               silence_logs=logging.CRITICAL,
                                preload=[__name__],  # dask_setup: only the client gets Ctrl-C
                                # the scheduler's HTTP routes on a free port, not 8787
                                scheduler_kwargs={"dashboard_address": ":0"})
