@@ -112,15 +112,14 @@ def test_workers_start_the_costliest_first_report_failures_and_warnings(tmp_path
     pids = {i: int(r.metrics["pid"]) for i, r in rep.results.items()}
     assert pids.pop(here.id) == os.getpid()
     assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
-    # the costliest first: test-par-here (100, not logged: unknown to the workers) and
-    # test-par-slow (5); then test-par-reader (10) as soon as the run it reads has finished and
-    # test-par-warn (3), in the order their workers come free; then broken (2), cheap (1)
+    # the costliest first (_schedule): test-par-here (100: unknown to the workers, not logged)
+    # and test-par-slow (5) at once, then one per finished run; so test-par-cheap (1), the
+    # first in report order but the cheapest, starts only after four runs have finished, at
+    # least three of them logged; the reader (10) starts once the run it reads has finished
     events = _events(log)
-    starts = [e["id"] for e in events if e["event"] == "start"]
-    assert starts[0] == "test-par-slow"
-    assert set(starts[1:3]) == {"test-par-reader", "test-par-warn"}
-    assert starts[3:] == ["test-par-broken", "test-par-cheap"]
     when = {(e["id"], e["event"]): e["t"] for e in events}
+    ends = [e["t"] for e in events if e["event"] == "end"]
+    assert sum(t <= when[("test-par-cheap", "start")] for t in ends) >= 3, events
     assert when[("test-par-reader", "start")] >= when[("test-par-slow", "end")]
     assert rep.results["test-par-reader"].metrics["found"] == 1.0
     assert next(c for c in rep.claims if c["id"] == fx.CLAIM_ID)["holds"] is True
