@@ -30,7 +30,12 @@ import numpy as np
 
 from ..analysis.sliding_mode_sampling import predicted_error_reduction
 from .ch3_inverse_dynamics import inverse_dynamics_metrics, inverse_dynamics_study
-from .ch4_sliding_mode import DEFAULT_PERIOD, sliding_mode_metrics, sliding_mode_study
+from .ch4_sliding_mode import (
+    DEFAULT_PERIOD,
+    RUN_COST,
+    sliding_mode_metrics,
+    sliding_mode_study,
+)
 from .registry import MAX_SIMULATED_TIME, Parameter, get_experiment
 from .skeleton import define_experiment
 
@@ -161,4 +166,6 @@ define_experiment(
     metric_units={"inverse_dynamics_error": "rad", "default_period": "s",
                   "converged_period": "s"},
     metrics=("inverse_dynamics_error", "default_period", "converged_period")
-    + tuple(metric_name(c, p) for c in CASES for p in PERIODS))
+    + tuple(metric_name(c, p) for c in CASES for p in PERIODS),
+    # a run's wall time goes as 1 / period: ~300 s, the longest experiment of the report
+    cost=len(CASES) * sum(RUN_COST * DEFAULT_PERIOD / p for p in PERIODS))

@@ -119,6 +119,7 @@ __all__ = [
     "DEFAULT_BOUNDARY_LAYER",
     "DEFAULT_PERIOD",
     "DEFAULT_RHO",
+    "RUN_COST",
     "SLIDING_MODE_CASES",
     "design_rho",
     "hold_error_statistics",
@@ -361,9 +362,10 @@ _HOLD_METRICS = ("hold_error_median", "hold_error_q25", "hold_error_q75",
                  "hold_error_start_spread", "starts")
 _HOLD_UNITS = {"rho": "rad/s²", "rho_uncertainty_bound": "rad/s²",
                "torque_total_variation_hold": "N·m/s"} | dict.fromkeys(_HOLD_METRICS[:3], "rad")
-#: Rough wall seconds of one tracking run of a case (8 s simulated, controller at 20 µs); a
-#: case costs that times its default number of starts.
-_RUN_COST = 15.0
+#: Rough wall seconds of one tracking run of a case (8 s simulated, controller at
+#: :data:`DEFAULT_PERIOD`); a case costs that times its default number of starts (measured: 112-145 s for the three of
+#: ch4-sliding-mode-z1 and -z10 on an idle 2-core machine).
+RUN_COST = 40.0
 
 
 def _experiment(suffix: str):
@@ -419,7 +421,7 @@ def _experiment(suffix: str):
             "rho", "rho_uncertainty_bound", "boundary_layer", "switching_band",
             "predicted_error_reduction", "sliding_variable_hold_level",
             "torque_total_variation_hold", "lyapunov_increase_outside_layer"),
-        cost=_RUN_COST * starts)
+        cost=RUN_COST * starts)
 
 
 for _suffix in SLIDING_MODE_CASES:

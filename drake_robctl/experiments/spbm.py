@@ -408,8 +408,9 @@ _INCH_METRICS |= {f"{kind}_{c}_{m}": "in" for kind in ("vertical", "circle")
 _INCH_METRICS |= {"max_constraint_gap_m": "m", "final_kp_diag_mean": "N/m",
                   "final_kd_diag_mean": "N·s/m"}
 
-#: Rough wall seconds of a study case (31-36 s simulated on the closed-chain SAP plant).
-_CASE_COST = 50.0
+#: Rough wall seconds of a study case, 31-36 s simulated on the closed-chain SAP plant
+#: (measured: 24-26 s for spbm-vertical-fixed and spbm-circle-fixed on an idle 2-core machine).
+_CASE_COST = 25.0
 
 for _id, (_kind, _ctrl, _table) in SPBM_EXPERIMENTS.items():
     _figs = "Figs. 6-13" if _kind == "vertical" else "Figs. 14-19"
