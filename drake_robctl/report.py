@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import html
 import importlib
+import logging
 import os
 import sys
 import traceback
@@ -25,6 +26,8 @@ from .experiments.runner import (RunResult, is_up_to_date, load_result, remove_s
 from .schemes.catalog import SCHEMES
 from .schemes.picture import write_scheme_pictures
 from .sweeps.studies import get_study, studies
+
+_log = logging.getLogger(__name__)
 
 __all__ = ["CHAPTERS", "DOCUMENTS", "PARALLEL_MIN_COST", "ReportResult", "build_report",
            "judge_claims"]
@@ -444,6 +447,7 @@ def _run_parallel(todo: list[Experiment], overrides: Mapping[str, Any] | None, o
                     by_future[future] = exp.id
                     started.append(exp.id)
                     finished.add(future)
+                    _log.debug("submitted %s", exp.id)
 
             try:
                 submit()
@@ -451,6 +455,7 @@ def _run_parallel(todo: list[Experiment], overrides: Mapping[str, Any] | None, o
                     exp_id = by_future.pop(future)
                     outcome, why = task_outcome(future)
                     future.release()
+                    _log.debug("came back: %s", exp_id)
                     if outcome is not None and outcome["unknown"]:
                         unknown.append(get_experiment(exp_id))  # counted when it has run
                     else:

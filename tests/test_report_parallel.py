@@ -9,6 +9,7 @@ experiments of ``report_fixtures``, which the workers import.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import signal
 import subprocess
@@ -87,7 +88,8 @@ def _events(log: Path) -> list[dict]:
 
 @pytest.mark.timeout(240)
 def test_workers_start_the_costliest_first_report_failures_and_warnings(tmp_path, monkeypatch,
-                                                                        capsys):
+                                                                        capsys, caplog):
+    caplog.set_level(logging.DEBUG, logger="drake_robctl.report")
     log = tmp_path / "events.jsonl"
     monkeypatch.setenv(fx.LOG_ENV, str(log))
     here = registry.register(Experiment(  # registered in this process only: runs here
@@ -112,14 +114,17 @@ def test_workers_start_the_costliest_first_report_failures_and_warnings(tmp_path
     pids = {i: int(r.metrics["pid"]) for i, r in rep.results.items()}
     assert pids.pop(here.id) == os.getpid()
     assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
-    # the costliest first (_schedule): test-par-here (100: unknown to the workers, not logged)
-    # and test-par-slow (5) at once, then one per finished run; so test-par-cheap (1), the
-    # first in report order but the cheapest, starts only after four runs have finished, at
-    # least three of them logged; the reader (10) starts once the run it reads has finished
-    events = _events(log)
-    when = {(e["id"], e["event"]): e["t"] for e in events}
-    ends = [e["t"] for e in events if e["event"] == "end"]
-    assert sum(t <= when[("test-par-cheap", "start")] for t in ends) >= 3, events
+    # the client submits the costliest ready one whenever a worker is free: test-par-here
+    # (100) and test-par-slow (5) first, the reader (10) only once the run it reads is back,
+    # and test-par-cheap (1, the first in report order) after the others that are ready
+    steps = [r.getMessage() for r in caplog.records if r.name == "drake_robctl.report"]
+    assert steps[:2] == [f"submitted {here.id}", "submitted test-par-slow"], steps
+    assert steps.index("submitted test-par-reader") > steps.index("came back: test-par-slow")
+    for costlier in ("test-par-warn", "test-par-broken"):
+        assert steps.index(f"submitted {costlier}") < steps.index("submitted test-par-cheap")
+    assert len(steps) == 2 * (len(fx.IDS) + 1)
+    # and the workers really started the reader after the run it reads had ended
+    when = {(e["id"], e["event"]): e["t"] for e in _events(log)}
     assert when[("test-par-reader", "start")] >= when[("test-par-slow", "end")]
     assert rep.results["test-par-reader"].metrics["found"] == 1.0
     assert next(c for c in rep.claims if c["id"] == fx.CLAIM_ID)["holds"] is True
