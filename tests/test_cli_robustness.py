@@ -255,16 +255,21 @@ def test_every_duration_count_and_rate_has_an_upper_bound_above_its_default():
             if _is_time_count_or_rate(p):
                 checked += 1
                 assert p.high is not None, f"{e.id}: {p.name} has no upper bound"
-                assert p.default <= p.high, f"{e.id}: {p.name} default above its bound"
+                # a vector parameter (e.g. the sample periods of a convergence study) is
+                # bounded entry by entry
+                assert max(np.atleast_1d(p.default)) <= p.high, f"{e.id}: {p.name} default above its bound"
     assert checked > 100
     assert registry.MAX_SIMULATED_TIME == 600.0
 
 
-@pytest.mark.parametrize("setting, needle", [("duration=1e7", "'duration' must be in [0.001, 600"),
-                                             ("samples=1e9", "'samples' must be in [3, 10000]")])
-def test_cli_rejects_values_above_the_bounds_at_once(setting, needle, tmp_path, capsys):
+@pytest.mark.parametrize("exp_id, setting, needle", [
+    ("ch1-line-q5-0", "duration=1e7", "'duration' must be in [0.001, 600"),
+    ("ch4-sliding-mode-sample-period", "periods=1e-3,1e-3,1e-3,1e-3,1e-3,1",
+     "'periods' entries must be in [1e-06, 0.01]"),
+    ("ch1-line-q5-0", "samples=1e9", "'samples' must be in [3, 10000]")])
+def test_cli_rejects_values_above_the_bounds_at_once(exp_id, setting, needle, tmp_path, capsys):
     start = time.monotonic()
-    assert cli.main(["run", "ch1-line-q5-0", "--set", setting, "--out", str(tmp_path)]) == 2
+    assert cli.main(["run", exp_id, "--set", setting, "--out", str(tmp_path)]) == 2
     assert needle in capsys.readouterr().err
     assert time.monotonic() - start < 30.0
     assert not any(tmp_path.iterdir())  # nothing written

@@ -110,6 +110,14 @@ class Parameter:
         if kind is tuple and len(self.default) and len(value) != len(self.default):
             raise ValueError(f"parameter {self.name!r} expects {len(self.default)} values, "
                              f"got {len(value)}")
+        if kind is tuple and (self.low is not None or self.high is not None):
+            for entry in value:   # a bounded vector is bounded entry by entry
+                if not (math.isfinite(entry) and (self.low is None or entry >= self.low)
+                        and (self.high is None or entry <= self.high)):
+                    raise ValueError(f"parameter {self.name!r} entries must be in "
+                                     f"[{self.low if self.low is not None else '-inf'}, "
+                                     f"{self.high if self.high is not None else 'inf'}], got "
+                                     f"{entry!r}")
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             if not math.isfinite(value):
                 raise ValueError(f"parameter {self.name!r} must be finite, got {value!r}")
