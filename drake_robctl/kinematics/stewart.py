@@ -490,12 +490,8 @@ def _fk_coefficients(a):
     10 coefficients each, as one flat list.  The partials are eqs. (24)-(29) written with
     the rotation axes (:math:`\partial(Rp)/\partial a_{3+k} = u_k\times Rp`).
     """
-    x, y, z, al, be, ga = a
-    ca, sa = math.cos(al), math.sin(al)
-    cb, sb = math.cos(be), math.sin(be)
-    cg, sg = math.cos(ga), math.sin(ga)
-    r0x, r0y, r0z = ca * cb, sa * cb, -sb
-    r1x, r1y, r1z = ca * sb * sg - sa * cg, sa * sb * sg + ca * cg, cb * sg
+    x, y, z = a[0], a[1], a[2]
+    ca, sa, (r0x, r0y, r0z), (r1x, r1y, r1z) = _rotation_columns(a)
     x2, y2, z2 = 2.0 * x, 2.0 * y, 2.0 * z
     # 2 r.(d x u_k) for u_1 = e_z (d x e_z = (y, -x, 0)), u_2 (d x u_2 = (-z ca, -z sa,
     # x ca + y sa)) and u_3 = r_0 (zero for r = r_0)
@@ -516,20 +512,29 @@ def _fk_coefficients(a):
         0.0, 0.0, g3, 0.0, 0.0, 0.0, 0.0, 2.0 * (r1y * r0z - r1z * r0y),
         2.0 * (r1z * r0x - r1x * r0z), 0.0,
         # |q_i|^2
-        x * x + y * y + z * z, 2.0 * (r0x * x + r0y * y + r0z * z),
-        2.0 * (r1x * x + r1y * y + r1z * z), -x2, -y2, -2.0 * r0x, -2.0 * r0y, -2.0 * r1x,
-        -2.0 * r1y, 1.0,
+        *_norm_row(x, y, z, r0x, r0y, r0z, r1x, r1y, r1z),
     ]
 
 
 def _fk_norm_coefficients(a):
     """The last row of :func:`_fk_coefficients` alone (for f without the Jacobian)."""
-    x, y, z, al, be, ga = a
+    _, _, r0, r1 = _rotation_columns(a)
+    return _norm_row(a[0], a[1], a[2], *r0, *r1)
+
+
+def _rotation_columns(a):
+    """cos α, sin α and the first two columns r_0, r_1 of R(α, β, γ) of a pose
+    ``a = (x, y, z, α, β, γ)`` (the only parts of R the FK coefficients use)."""
+    al, be, ga = a[3], a[4], a[5]
     ca, sa = math.cos(al), math.sin(al)
     cb, sb = math.cos(be), math.sin(be)
     cg, sg = math.cos(ga), math.sin(ga)
-    r0x, r0y, r0z = ca * cb, sa * cb, -sb
-    r1x, r1y, r1z = ca * sb * sg - sa * cg, sa * sb * sg + ca * cg, cb * sg
+    return (ca, sa, (ca * cb, sa * cb, -sb),
+            (ca * sb * sg - sa * cg, sa * sb * sg + ca * cg, cb * sg))
+
+
+def _norm_row(x, y, z, r0x, r0y, r0z, r1x, r1y, r1z):
+    """The 10 coefficients of :math:`\lVert q_i\rVert^2` in the leg monomials (eq. 16)."""
     return [x * x + y * y + z * z, 2.0 * (r0x * x + r0y * y + r0z * z),
             2.0 * (r1x * x + r1y * y + r1z * z), -2.0 * x, -2.0 * y, -2.0 * r0x, -2.0 * r0y,
             -2.0 * r1x, -2.0 * r1y, 1.0]
