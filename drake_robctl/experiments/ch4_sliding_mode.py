@@ -123,6 +123,7 @@ __all__ = [
     "SLIDING_MODE_CASES",
     "design_rho",
     "hold_error_statistics",
+    "late_hold",
     "rho_uncertainty_bound",
     "sliding_mode_metrics",
     "sliding_mode_study",
@@ -241,6 +242,13 @@ def start_offsets(params: dict, n: int) -> list[np.ndarray]:
     return [params["start_offset"] * d / np.linalg.norm(d) for d in directions]
 
 
+def late_hold(t, hold_start: float) -> np.ndarray:
+    """Mask of the second half of the hold, :math:`t \ge t_h + (t_{end} - t_h)/2`: the window
+    of every hold statistic of these experiments."""
+    t = np.asarray(t)
+    return t >= hold_start + 0.5 * (t[-1] - hold_start)
+
+
 def hold_error_statistics(t, q_desired, q, hold_start: float) -> dict:
     r"""Median and quartiles of ‖q̃(t)‖ over the second half of the hold (rad).
 
@@ -249,7 +257,7 @@ def hold_error_statistics(t, q_desired, q, hold_start: float) -> dict:
     that a sampled relay amplifies.  NaN when the run has no hold.
     """
     t = np.asarray(t)
-    late = t >= hold_start + 0.5 * (t[-1] - hold_start)
+    late = late_hold(t, hold_start)
     if t[-1] <= hold_start or not late.any():
         return dict.fromkeys(("hold_error_median", "hold_error_q25", "hold_error_q75"), float("nan"))
     e = np.linalg.norm(np.asarray(q_desired)[late] - np.asarray(q)[late], axis=1)
@@ -265,7 +273,7 @@ def sliding_mode_metrics(res: dict, params: dict) -> dict:
     t = run["t"]
     metrics = tracking_metrics(t, run["q_desired"], run["q"], run["actuation"])
     hold = t >= traj.end_time
-    late = t >= traj.end_time + 0.5 * (t[-1] - traj.end_time)
+    late = late_hold(t, traj.end_time)
     per_run = [hold_error_statistics(t, r["q_desired"], r["q"], traj.end_time)
                | {"tv": (torque_total_variation(t[hold], r["actuation"][hold])
                          if hold.sum() > 1 else float("nan")),
@@ -314,7 +322,7 @@ def _plot(ctx, res: dict, label: str, figures) -> None:
     plot_tracking(ctx, run, label, tuple(f"report {f}" for f in figures),
                   extra=f", ρ = {res['rho']:.3g}, ε = {res['boundary_layer']:.3g}")
     t_hold = res["trajectory"].end_time
-    window = (t >= t_hold + 0.5 * (t[-1] - t_hold)) & (t <= t_hold + 0.5 * (t[-1] - t_hold) + 0.05)
+    window = late_hold(t, t_hold) & (t <= t_hold + 0.5 * (t[-1] - t_hold) + 0.05)
     if window.sum() > 1:
         u = run["actuation"][window]
         fig = joint_figure(t[window], [u - u.mean(axis=0)], ylabel="u − mean over window (N·m)",
