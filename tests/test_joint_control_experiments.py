@@ -204,6 +204,39 @@ def test_controller_block_diagrams_close_the_loop_like_the_leaf_controllers():
                                        rtol=1e-6, atol=1e-12)
 
 
+@pytest.mark.parametrize("eps", [0.0, 1e-4])
+def test_sampled_fig_4_2_blocks_run_like_the_sampled_leaf(eps):
+    """The chapter 4 experiments' loop: the blocks of Fig. 4.2 behind their zero-order hold,
+    sampled at 20 µs, against the sampled leaf controller, from a start 1e-12 rad off the
+    trajectory (the relay's kick): the same run to round-off, with the held torque at the
+    law's value at t = 0 (bumpless start)."""
+    trajectory = chapter3_trajectory()
+    q0, v0, _ = trajectory.sample(0.0)
+    runs = {}
+    for realization in ("leaf", "blocks"):
+        scheme = js.sliding_mode_loop(trajectory, 400.0, 20.0, rho=20.0, P=1.0,
+                                      boundary_layer=eps, perturbation=link2_perturbation(1.2, 1.3),
+                                      period=2e-5, log_period=1e-4, realization=realization)
+        runs[realization] = simulate(scheme, 0.02, np.r_[np.array(q0) + 1e-12, v0])
+    leaf, blocks = runs["leaf"], runs["blocks"]
+    np.testing.assert_allclose(blocks["q"], leaf["q"], rtol=0.0, atol=1e-12)
+    np.testing.assert_allclose(blocks["actuation"], leaf["actuation"], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(blocks["sliding_variable"], leaf["sliding_variable"], rtol=1e-9,
+                               atol=1e-15)
+    # the first held torque is the law's value at the start, not zero
+    model = make_puma560_plant()
+    law = SlidingModeController(model, 400.0, 20.0, rho=20.0, P=1.0, boundary_layer=eps)
+    context = law.CreateDefaultContext()
+    x_d, a_d = np.r_[q0, v0], trajectory.sample(0.0)[2]
+    for name, value in (("estimated_state", np.r_[np.array(q0) + 1e-12, v0]),
+                        ("desired_state", x_d), ("desired_acceleration", a_d)):
+        law.GetInputPort(name).FixValue(context, value)
+    np.testing.assert_allclose(blocks["actuation"][0], law.get_output_port(0).Eval(context),
+                               rtol=1e-12, atol=1e-9)
+    with pytest.raises(ValueError, match="realization"):
+        js.sliding_mode_loop(trajectory, 400.0, 20.0, rho=20.0, realization="simulink")
+
+
 def test_every_scheme_of_chapters_2_to_4_is_in_the_catalog_with_its_figure():
     expected = {"pd_gravity_linear": "001 §2.2", "pd_gravity_circular": "001 §2.3",
                 "inverse_dynamics": "001 Fig. 3.1", "inverse_dynamics_controller": "001 Fig. 3.2",

@@ -88,7 +88,12 @@ controller's ``lyapunov_value``) must decrease at every logged step with ‖z‖
 :math:`\theta = \max(\varepsilon, \rho T_s \lambda_{max}(Q_{22}))` (below one sample's
 switching step a sampled law cannot act like the continuous one).
 
-The loop is :func:`~drake_robctl.schemes.joint_space.sliding_mode_loop` (Fig. 4.1).
+The loop is :func:`~drake_robctl.schemes.joint_space.sliding_mode_loop` (Fig. 4.1) with the
+controller drawn as the blocks of Fig. 4.2 (``realization="blocks"``): the law of
+:class:`~drake_robctl.controllers.SlidingModeController`, evaluated in C++ and latched by a
+zero-order hold, so the 400,000 samples of a run cost no call into Python (the leaf gives the
+same runs to round-off, ``tests/test_joint_control_experiments.py``; it is about a fifth
+slower, ``benchmarks/bench_sampled_loop.py``).
 """
 
 from __future__ import annotations
@@ -104,6 +109,7 @@ from ..analysis.joint_tracking import (
 )
 from ..analysis.sliding_mode_sampling import predicted_error_reduction, switching_band
 from ..controllers import sliding_mode_lyapunov_matrix, suggest_rho
+from ..controllers.sliding_mode import robust_gain
 from ..planners.puma_report_paths import chapter3_trajectory
 from ..plants.puma560 import link2_perturbation, make_puma560_plant
 from ..schemes import simulate_scheme
@@ -206,7 +212,8 @@ def sliding_mode_study(params: dict) -> dict:
     eps = _boundary_layer(params, rho, Q)
     scheme = sliding_mode_loop(
         traj, params["kp"], params["kd"], rho=rho, P=params["P"], boundary_layer=eps,
-        perturbation=perturbation, period=params["period"], log_period=params["log_period"])
+        perturbation=perturbation, period=params["period"], log_period=params["log_period"],
+        realization="blocks")
     settings = SimulationSettings(accuracy=params["accuracy"])
     q0, v0, _ = traj.sample(0.0)
     runs = []
@@ -243,7 +250,7 @@ def start_offsets(params: dict, n: int) -> list[np.ndarray]:
 
 
 def late_hold(t, hold_start: float) -> np.ndarray:
-    """Mask of the second half of the hold, :math:`t \ge t_h + (t_{end} - t_h)/2`: the window
+    r"""Mask of the second half of the hold, :math:`t \ge t_h + (t_{end} - t_h)/2`: the window
     of every hold statistic of these experiments."""
     t = np.asarray(t)
     return t >= hold_start + 0.5 * (t[-1] - hold_start)
@@ -317,7 +324,7 @@ def sliding_mode_metrics(res: dict, params: dict) -> dict:
 def _plot(ctx, res: dict, label: str, figures) -> None:
     import matplotlib.pyplot as plt
 
-    run, controller = res["run"], res["scheme"].blocks["controller"]
+    run = res["run"]
     t = run["t"]
     plot_tracking(ctx, run, label, tuple(f"report {f}" for f in figures),
                   extra=f", ρ = {res['rho']:.3g}, ε = {res['boundary_layer']:.3g}")
@@ -329,7 +336,8 @@ def _plot(ctx, res: dict, label: str, figures) -> None:
                            title=f"torque during the hold, 50 ms window, {label}")
         ctx.save_figure(fig, "torque_zoom", "Torque (minus its mean) over 50 ms of the hold: the "
                         "chattering of the sampled switching law, or its absence")
-    w = np.array([controller.robust_term(z) for z in run["sliding_variable"]])
+    w = np.array([robust_gain(z, res["rho"], res["boundary_layer"]) * z
+                  for z in run["sliding_variable"]])
     ctx.save_figure(joint_figure(t, [w], ylabel="robust term w (rad/s²)",
                                  title=f"robust term w = ρ z / max(‖z‖, ε), {label}"),
                     "robust_term", "Robust term w(z) at the logged samples (the report's ±ρ switching)")

@@ -5,9 +5,13 @@ r"""Inside the joint-space controllers of the Puma report (document 001, Figs. 3
 (``Adder``, ``Gain``, ``MatrixGain`` and Drake's ``InverseDynamics``) plus, for sliding mode,
 the two nonlinear blocks of :mod:`drake_robctl.controllers.sliding_mode_blocks`.  They compute
 the same laws as the library's leaf systems, and their closed loops give the same trajectories
-(the tests check both).  The experiments use the leaf systems, which can also be sampled with
-a period Ts.  The block schemes run faster: the inverse-dynamics scheme has no Python at run
-time (``benchmarks/bench_joint_controllers.py``, variant ``ours_blocks``).
+(the tests check both).  With a ``period`` Ts the law is sampled like a leaf's: a zero-order
+hold (``sample_and_hold``) latches u every Ts from the inputs at that instant.  The block
+schemes run faster: neither has Python at run time except the logged V(ξ)
+(``benchmarks/bench_joint_controllers.py``, variant ``ours_blocks``;
+``benchmarks/bench_sampled_loop.py``), so the chapter 4 experiments, sampled every 20 µs,
+run the sliding-mode blocks (:func:`~drake_robctl.schemes.joint_space.sliding_mode_loop`,
+``realization="blocks"``).
 
 Each returns a :class:`~drake_robctl.schemes.Scheme` of **the controller alone**, as the
 report's figures draw it (the subsystem of the loop): its diagram has the controller's ports
@@ -21,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.systems.controllers import InverseDynamics
-from pydrake.systems.primitives import Adder, Gain, MatrixGain
+from pydrake.systems.primitives import Adder, Gain, MatrixGain, ZeroOrderHold
 
 from ..controllers import (
     QuadraticForm,
@@ -30,7 +34,7 @@ from ..controllers import (
     validate_model_plant,
 )
 from ..plants.puma560 import make_puma560_plant
-from ..validation import as_gain_matrix
+from ..validation import as_gain_matrix, check_positive
 from .scheme import Scheme, SchemeAssembly
 
 __all__ = ["inverse_dynamics_controller_blocks", "sliding_mode_controller_blocks",
@@ -51,8 +55,9 @@ def _outer_loop(scheme: SchemeAssembly, n, kp, kd, extra_inputs: int = 0):
     return negate, error, y
 
 
-def _inner_loop(scheme: SchemeAssembly, model_plant, y, negate) -> None:
-    """u = M̂(q) y + n̂(q, q̇): Drake's InverseDynamics on the model, then B⁻¹."""
+def _inner_loop(scheme: SchemeAssembly, model_plant, y, negate, period) -> None:
+    """u = M̂(q) y + n̂(q, q̇): Drake's InverseDynamics on the model, then B⁻¹, then (with a
+    ``period``) the zero-order hold ``sample_and_hold``."""
     inverse_dynamics = scheme.add("inverse_dynamics", InverseDynamics(model_plant))
     scheme.keep(model_plant)
     scheme.connect(y.get_output_port(), inverse_dynamics.get_input_port_desired_acceleration())
@@ -64,6 +69,11 @@ def _inner_loop(scheme: SchemeAssembly, model_plant, y, negate) -> None:
         to_actuation = scheme.add("actuation_map", MatrixGain(np.linalg.inv(B)))
         scheme.connect(tau, to_actuation.get_input_port())
         tau = to_actuation.get_output_port()
+    if period is not None:
+        hold = scheme.add("sample_and_hold", ZeroOrderHold(check_positive("period", period),
+                                                           B.shape[1]))
+        scheme.connect(tau, hold.get_input_port())
+        tau = hold.get_output_port()
     scheme.builder.ExportOutput(tau, "actuation")
 
 
@@ -75,7 +85,7 @@ def _build(scheme: SchemeAssembly, model_plant, info: dict) -> Scheme:
     return built
 
 
-def inverse_dynamics_controller_blocks(model_plant, kp, kd) -> Scheme:
+def inverse_dynamics_controller_blocks(model_plant, kp, kd, *, period=None) -> Scheme:
     r"""The inverse-dynamics controller drawn as its blocks (document 001, Fig. 3.2).
 
     .. math::
@@ -86,8 +96,7 @@ def inverse_dynamics_controller_blocks(model_plant, kp, kd) -> Scheme:
     Blocks: ``negate_state`` and ``state_error`` (the Simulink sum x_d − x), ``pd_gains``
     (``MatrixGain`` [Kp Kd]), ``outer_loop_sum`` (+ q̈_d), ``inverse_dynamics`` (Drake's
     ``InverseDynamics`` of the model: one Newton-Euler pass with gravity and joint damping).
-    Same law and ports as :class:`~drake_robctl.controllers.InverseDynamicsController`
-    (continuous only).
+    Same law and ports as :class:`~drake_robctl.controllers.InverseDynamicsController`.
 
     Parameters
     ----------
@@ -95,6 +104,10 @@ def inverse_dynamics_controller_blocks(model_plant, kp, kd) -> Scheme:
         Finalized, fully actuated model (kept alive by the scheme and by its diagram).
     kp, kd : float or array_like
         Outer-loop gains (scalar, diagonal or SPD matrix).
+    period : float or None
+        ``None`` for the continuous law, or the sample period Ts > 0 [s]: u is latched every
+        Ts by the zero-order hold ``sample_and_hold`` (its value at t0 is set by the loop's
+        bumpless start, :func:`~drake_robctl.schemes.joint_space.initial_context`).
 
     Returns
     -------
@@ -106,12 +119,12 @@ def inverse_dynamics_controller_blocks(model_plant, kp, kd) -> Scheme:
     kp, kd = as_gain_matrix("kp", kp, n), as_gain_matrix("kd", kd, n)
     scheme = SchemeAssembly("inverse_dynamics_controller")
     negate, _, y = _outer_loop(scheme, n, kp, kd)
-    _inner_loop(scheme, model_plant, y, negate)
-    return _build(scheme, model_plant, {"kp": kp, "kd": kd})
+    _inner_loop(scheme, model_plant, y, negate, period)
+    return _build(scheme, model_plant, {"kp": kp, "kd": kd, "period": period})
 
 
 def sliding_mode_controller_blocks(model_plant, kp, kd, *, rho: float, P=1.0,
-                                   boundary_layer: float = 0.0) -> Scheme:
+                                   boundary_layer: float = 0.0, period=None) -> Scheme:
     r"""The sliding-mode controller drawn as its blocks, robust compensation included (Fig. 4.2).
 
     .. math::
@@ -126,8 +139,8 @@ def sliding_mode_controller_blocks(model_plant, kp, kd, *, rho: float, P=1.0,
     :func:`~drake_robctl.controllers.sliding_mode_lyapunov_matrix`), ``robust_compensation``
     (:class:`~drake_robctl.controllers.RobustCompensation`, w(z); w = 0 at z = 0 when ε = 0)
     and ``lyapunov_function`` (:class:`~drake_robctl.controllers.QuadraticForm`, V = ξᵀQξ).
-    Same law and ports as :class:`~drake_robctl.controllers.SlidingModeController`
-    (continuous only).
+    Same law and ports as :class:`~drake_robctl.controllers.SlidingModeController`, also
+    sampled (``period``; z and V are then, as there, evaluated at the current inputs).
 
     Parameters
     ----------
@@ -139,6 +152,8 @@ def sliding_mode_controller_blocks(model_plant, kp, kd, *, rho: float, P=1.0,
         Lyapunov right-hand side (scalar ``p`` = ``p·I``).
     boundary_layer : float
         ε ≥ 0.
+    period : float or None
+        As :func:`inverse_dynamics_controller_blocks`.
 
     Returns
     -------
@@ -160,11 +175,12 @@ def sliding_mode_controller_blocks(model_plant, kp, kd, *, rho: float, P=1.0,
     scheme.connect(robust.get_output_port(), y.get_input_port(2))
     lyapunov = scheme.add("lyapunov_function", QuadraticForm(Q))
     scheme.connect(error.get_output_port(), lyapunov.get_input_port())
-    _inner_loop(scheme, model_plant, y, negate)
+    _inner_loop(scheme, model_plant, y, negate, period)
     scheme.builder.ExportOutput(sliding.get_output_port(), "sliding_variable")
     scheme.builder.ExportOutput(lyapunov.get_output_port(), "lyapunov_value")
     return _build(scheme, model_plant, {"kp": kp, "kd": kd, "rho": rho, "P": P,
-                                        "boundary_layer": boundary_layer, "Q": Q})
+                                        "boundary_layer": boundary_layer, "Q": Q,
+                                        "period": period})
 
 
 # ---------------------------------------------------------------------- the report's settings

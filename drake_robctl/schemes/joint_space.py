@@ -39,6 +39,7 @@ from ..planners import JointTrajectory
 from ..planners.puma_report_paths import chapter1_trajectory, chapter3_trajectory
 from ..plants.puma560 import PumaPerturbation, link2_perturbation, make_puma560_plant
 from ..validation import as_vector
+from .controller_insides import sliding_mode_controller_blocks
 from .scheme import Logs, Scheme, SchemeAssembly
 
 __all__ = [
@@ -325,7 +326,7 @@ def sliding_mode_loop(trajectory: JointTrajectory, kp, kd, *, rho: float, P=1.0,
                       boundary_layer: float = 0.0, model_plant=None,
                       perturbation: PumaPerturbation | None = None, period: float | None = None,
                       time_step: float = 0.0, log_period: float | None = 1e-3,
-                      name: str = "sliding_mode") -> Scheme:
+                      name: str = "sliding_mode", realization: str = "leaf") -> Scheme:
     r"""Robust sliding-mode control on the Puma 560 (document 001, Fig. 4.1).
 
     .. math::
@@ -333,8 +334,8 @@ def sliding_mode_loop(trajectory: JointTrajectory, kp, kd, *, rho: float, P=1.0,
         u = \hat M(q)(\ddot q_d + K_d \dot{\tilde q} + K_p \tilde q + w) + \hat n(q, \dot q),
         \qquad w = \rho\,\frac{z}{\max(\lVert z \rVert, \varepsilon)},\quad z = D^T Q \xi
 
-    (:class:`~drake_robctl.controllers.SlidingModeController`; its ``sliding_variable`` and
-    ``lyapunov_value`` outputs are logged).
+    (:class:`~drake_robctl.controllers.SlidingModeController`, or the same law drawn as the
+    blocks of Fig. 4.2; its ``sliding_variable`` and ``lyapunov_value`` outputs are logged).
 
     Parameters
     ----------
@@ -350,22 +351,39 @@ def sliding_mode_loop(trajectory: JointTrajectory, kp, kd, *, rho: float, P=1.0,
         ε ≥ 0 (0: pure switching).
     model_plant, perturbation, period, time_step, log_period, name
         As :func:`inverse_dynamics_loop`.
+    realization : {"leaf", "blocks"}
+        The controller block: ``"leaf"``, the Python leaf system
+        :class:`~drake_robctl.controllers.SlidingModeController`; ``"blocks"``, the diagram of
+        Drake blocks of
+        :func:`~drake_robctl.schemes.controller_insides.sliding_mode_controller_blocks`
+        (Fig. 4.2), the same law evaluated in C++ (only the logged V in Python), sampled
+        through its ``sample_and_hold``.  Same ports and, up to round-off, the same run.
 
     Returns
     -------
     Scheme
         As :func:`joint_control_loop`; ``info`` adds ``kp``, ``kd``, ``rho``, ``P``,
-        ``boundary_layer``, ``period``.
+        ``boundary_layer``, ``period``, ``realization``.
+
+    Raises
+    ------
+    ValueError
+        If ``realization`` is not ``"leaf"`` or ``"blocks"`` (and as the controller).
     """
     model = _default_model(model_plant)
-    controller = SlidingModeController(model, kp, kd, rho=rho, P=P, boundary_layer=boundary_layer,
-                                       period=_period(period))
+    law = dict(rho=rho, P=P, boundary_layer=boundary_layer, period=_period(period))
+    if realization == "leaf":
+        controller = SlidingModeController(model, kp, kd, **law)
+    elif realization == "blocks":
+        controller = sliding_mode_controller_blocks(model, kp, kd, **law).diagram
+    else:
+        raise ValueError(f"realization must be 'leaf' or 'blocks', got {realization!r}")
     scheme = joint_control_loop(trajectory, controller, model_plant=model,
                                 perturbation=perturbation, time_step=time_step,
                                 log_period=log_period, name=name,
                                 controller_name="sliding_mode_controller")
     scheme.info |= {"kp": kp, "kd": kd, "rho": rho, "P": P, "boundary_layer": boundary_layer,
-                    "period": period}
+                    "period": period, "realization": realization}
     return scheme
 
 
