@@ -92,8 +92,8 @@ The loop is :func:`~drake_robctl.schemes.joint_space.sliding_mode_loop` (Fig. 4.
 controller drawn as the blocks of Fig. 4.2 (``realization="blocks"``): the law of
 :class:`~drake_robctl.controllers.SlidingModeController`, evaluated in C++ and latched by a
 zero-order hold, so the 400,000 samples of a run cost no call into Python (the leaf gives the
-same runs to round-off, ``tests/test_joint_control_experiments.py``; it is about a fifth
-slower, ``benchmarks/bench_sampled_loop.py``).
+same runs to round-off, ``tests/test_joint_control_experiments.py``; it costs 13-25 % more
+per sample, ``benchmarks/bench_sampled_loop.py``).
 """
 
 from __future__ import annotations
