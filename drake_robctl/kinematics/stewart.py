@@ -534,7 +534,7 @@ def _rotation_columns(a):
 
 
 def _norm_row(x, y, z, r0x, r0y, r0z, r1x, r1y, r1z):
-    """The 10 coefficients of :math:`\lVert q_i\rVert^2` in the leg monomials (eq. 16)."""
+    r"""The 10 coefficients of :math:`\lVert q_i\rVert^2` in the leg monomials (eq. 16)."""
     return [x * x + y * y + z * z, 2.0 * (r0x * x + r0y * y + r0z * z),
             2.0 * (r1x * x + r1y * y + r1z * z), -2.0 * x, -2.0 * y, -2.0 * r0x, -2.0 * r0y,
             -2.0 * r1x, -2.0 * r1y, 1.0]
