@@ -115,3 +115,26 @@ def test_the_port_directive_rejects_a_malformed_block_and_draws_a_good_one():
         parse_system_block("name: Foo\ninputs:\n- u\n")
     with pytest.raises(ValueError, match="list of port names"):
         parse_system_block("name: Foo\ninput_ports: u\n")
+
+
+def test_every_source_file_compiles_without_escape_warnings():
+    """A docstring with LaTeX must be raw: in a plain string ``\\g`` is an invalid escape (a
+    SyntaxWarning, an error in a future Python) and ``\\r``, ``\\a``, ``\\b`` silently become
+    control characters that Sphinx renders as garbage."""
+    import warnings
+
+    sources = sorted((ROOT / "drake_robctl").rglob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py"))
+    assert sources
+    bad = []
+    for path in sources:
+        text = path.read_text(encoding="utf-8")
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", SyntaxWarning)
+            try:
+                compile(text, str(path), "exec")
+            except SyntaxError as err:
+                bad.append(f"{path.relative_to(ROOT)}:{err.lineno}: {err.msg}")
+        for lineno, line in enumerate(text.splitlines(), 1):
+            if re.search(r"(?<![rR])\"\"\".*(?<!\\)\\(rVert|rangle|right|beta|alpha|frac|nabla|vec)", line):
+                bad.append(f"{path.relative_to(ROOT)}:{lineno}: LaTeX in a non-raw docstring")
+    assert not bad, "\n".join(bad)
