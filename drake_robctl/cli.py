@@ -28,7 +28,7 @@ import sys
 import traceback
 
 from .atomic_io import OutputPathError, check_output_dir
-from .validation import parse_assignments
+from .validation import CommandLineParser, parse_assignments
 
 __all__ = ["Terminated", "main"]
 
@@ -125,7 +125,7 @@ def _cmd_diagrams(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="robctl", description="drake_robctl: classic robot-control "
+    parser = CommandLineParser(prog="robctl", description="drake_robctl: classic robot-control "
                                      "schemes as Drake diagrams")
     parser.add_argument("--debug", action="store_true",
                         help="show the traceback of an error (after the one-line message)")

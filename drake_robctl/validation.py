@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import argparse
+import math
+import numbers
 from collections.abc import Iterable
 
 import numpy as np
 
 __all__ = ["as_gain_matrix", "as_vector", "as_rotation_matrix", "as_transform_matrix",
            "check_positive", "check_finite", "check_in_range", "as_float_array",
-           "parse_assignments"]
+           "check_whole", "parse_assignments", "CommandLineParser"]
 
 
 def as_float_array(name: str, value) -> np.ndarray:
@@ -115,6 +118,21 @@ def check_positive(name: str, value, *, allow_zero: bool = False) -> float:
     return v
 
 
+def check_whole(name: str, value, low: int = 0) -> int:
+    """Return ``value`` as an int >= ``low``; text (from the command line) is parsed and a whole
+    float is accepted.  Anything else raises a ``ValueError`` naming ``name`` and the range."""
+    parsed = value
+    if isinstance(parsed, str):
+        try:
+            parsed = float(parsed.strip())
+        except ValueError:
+            parsed = None
+    if (isinstance(parsed, bool) or not isinstance(parsed, numbers.Real)
+            or not math.isfinite(parsed) or parsed != int(parsed) or parsed < low):
+        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    return int(parsed)
+
+
 def check_in_range(name: str, value, low: float, high: float) -> float:
     """Return ``value`` as float, raising ``ValueError`` if it is outside ``[low, high]``."""
     v = _as_float(name, value)
@@ -186,3 +204,13 @@ def as_transform_matrix(name: str, T, *, allow_none: bool = False) -> np.ndarray
         raise ValueError(f"{name} must have last row [0, 0, 0, 1], got {arr[3]}")
     as_rotation_matrix(f"{name}[:3, :3]", arr[:3, :3])
     return arr
+
+
+class CommandLineParser(argparse.ArgumentParser):
+    """``argparse.ArgumentParser`` whose errors (a missing argument, an unknown option, a value
+    of the wrong type) are one line on stderr, ``robctl: error: ...`` with exit code 2, like
+    every other input error of ``robctl``, instead of the usage text and a second line.
+    Subcommand parsers made by ``add_subparsers`` are of the same class."""
+
+    def error(self, message: str):
+        self.exit(2, f"robctl: error: {message} (see {self.prog} --help)\n")

@@ -277,6 +277,30 @@ def test_cli_rejects_values_above_the_bounds_at_once(exp_id, setting, needle, tm
 
 # ---------------------------------------------------------------------------- 7. smaller ones
 
+@pytest.mark.parametrize("argv, needle", [
+    (["sweep", "robust-link2", "--workers", "abc"], "--workers must be an integer >= 1, got 'abc'"),
+    (["sweep", "robust-link2", "--samples", "2.5"], "--samples must be an integer >= 0, got '2.5'"),
+    (["sweep", "robust-link2", "--seed", "-1"], "--seed must be an integer >= 0, got '-1'"),
+    (["sweep", "robust-link2", "--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "-2"],
+     "--scheduler-timeout must be > 0, got '-2'"),
+    (["report", "--workers", "0"], "--workers must be an integer >= 1, got '0'"),
+    (["run"], "the following arguments are required: id (see robctl run --help)"),
+    (["run", "ch1-line-q5-0", "--bogus"], "unrecognized arguments: --bogus"),
+    (["frob"], "invalid choice: 'frob'")])
+def test_command_line_mistakes_are_one_line_with_exit_code_2(argv, needle, tmp_path, capsys):
+    # argparse's own errors (usage text, then a second line) are one line like every other
+    argv = [*argv, "--out", str(tmp_path / "out")] if argv[0] in ("sweep", "report") else argv
+    try:
+        code = cli.main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith("robctl: error: ") and err.count("\n") == 1, err
+    assert needle in err
+    assert not (tmp_path / "out").exists()  # nothing started
+
+
 def test_duplicate_set_key_is_rejected(decay, tmp_path, capsys):
     code = cli.main(["run", "test-cli-decay", "--set", "tau=1", "--set", "tau=2",
                      "--out", str(tmp_path)])

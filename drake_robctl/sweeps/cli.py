@@ -18,6 +18,9 @@ from __future__ import annotations
 import argparse
 import os
 
+from ..validation import check_positive, check_whole
+from .cluster import check_workers
+
 __all__ = ["add_sweep_command", "add_sweep_arguments"]
 
 
@@ -30,18 +33,18 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--sample", action="append", metavar="KEY=DIST",
                         help="random parameter: uniform:a:b, loguniform:a:b, normal:mean:std, "
                              "truncnormal:mean:std:low:high")
-    parser.add_argument("--samples", type=int, default=None, metavar="N",
+    parser.add_argument("--samples", default=None, metavar="N",
                         help="number of random samples (each combined with every grid point)")
-    parser.add_argument("--seed", type=int, default=None, help="seed of the samples (default 0)")
+    parser.add_argument("--seed", default=None, help="seed of the samples (default 0)")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="fixed parameter value of every run")
     parser.add_argument("--out", default=None, help="output folder (default: sweeps/ID)")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None, metavar="N",
+    where.add_argument("--workers", default=None, metavar="N",
                        help="worker processes of the local Dask cluster (default: cores)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="use an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
-    parser.add_argument("--scheduler-timeout", type=float, default=None, metavar="S",
+    parser.add_argument("--scheduler-timeout", default=None, metavar="S",
                         help="seconds to wait for --scheduler before giving up (default 10)")
     parser.add_argument("--import", dest="imports", action="append", default=[],
                         metavar="MODULE", help="module to import (here and in the workers) "
@@ -82,16 +85,21 @@ def _cmd_sweep(args) -> int:
     if not args.id:
         raise ValueError("sweep needs an experiment or study id (robctl list, robctl sweep --list)")
 
+    # checked here, not by argparse types: one line naming the option and its range
+    n_samples = None if args.samples is None else check_whole("--samples", args.samples, 0)
+    seed = None if args.seed is None else check_whole("--seed", args.seed, 0)
+    workers = check_workers(args.workers, "--workers")
+    timeout = (DEFAULT_SCHEDULER_TIMEOUT if args.scheduler_timeout is None
+               else check_positive("--scheduler-timeout", args.scheduler_timeout))
     metrics = [m.strip() for m in args.metrics.split(",") if m.strip()] if args.metrics else None
     df = run_sweep(args.id, grid=parse_assignments(args.grid, "--grid"),
-                   samples=parse_assignments(args.sample, "--sample"), n_samples=args.samples,
-                   seed=args.seed, overrides=parse_assignments(args.set, "--set"), out=args.out,
-                   workers=args.workers, scheduler=args.scheduler,
+                   samples=parse_assignments(args.sample, "--sample"), n_samples=n_samples,
+                   seed=seed, overrides=parse_assignments(args.set, "--set"), out=args.out,
+                   workers=workers, scheduler=args.scheduler,
                    progress=not args.no_progress, imports=args.imports,
                    retry_failed=args.retry_failed, plots=not args.no_plots, metrics=metrics,
                    group=args.group,
-                   timeout=(args.scheduler_timeout if args.scheduler_timeout is not None
-                            else DEFAULT_SCHEDULER_TIMEOUT))
+                   timeout=timeout)
     a = df.attrs
     print(f"sweep {args.id}: {a['total']} rows, {a['runs']} runs (ran {a['ran']}, "
           f"skipped {a['skipped']}, lost {a['lost']}); {a['failed']} failed rows; "

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import importlib
 import logging
-import math
-import numbers
 import os
 import signal
 from collections.abc import Iterable
 from contextlib import contextmanager
+
+from ..validation import check_whole
 
 __all__ = ["DEFAULT_SCHEDULER_TIMEOUT", "SchedulerUnreachableError", "check_workers",
            "dask_client", "dask_setup", "default_workers", "import_modules", "task_outcome"]
@@ -56,18 +56,7 @@ def check_workers(workers, name: str = "workers (--workers)") -> int | None:
     ValueError
         For anything but a whole number >= 1; the message names ``name`` and the range.
     """
-    if workers is None:
-        return None
-    value = workers
-    if isinstance(value, str):
-        try:
-            value = float(value.strip())
-        except ValueError:
-            value = None
-    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
-            or not math.isfinite(value) or value != int(value) or value < 1):
-        raise ValueError(f"{name} must be an integer >= 1, got {workers!r}")
-    return int(value)
+    return None if workers is None else check_whole(name, workers, 1)
 
 
 def import_modules(modules: Iterable[str]) -> None:
