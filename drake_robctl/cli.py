@@ -28,7 +28,7 @@ import sys
 import traceback
 
 from .atomic_io import OutputPathError, check_output_dir
-from .validation import CommandLineParser, parse_assignments
+from .validation import parse_assignments
 
 __all__ = ["Terminated", "main"]
 
@@ -40,6 +40,16 @@ class Terminated(SystemExit):
 
 def _on_sigterm(signum, frame):
     raise Terminated(128 + signum)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse's own errors (a missing argument, an unknown option or choice, a value its
+    ``type`` rejects) as one line ``robctl: error: ...`` with exit code 2, like every other
+    input error, instead of the usage text and a second line; the subcommands' parsers, made
+    by ``add_subparsers``, are of this class too."""
+
+    def error(self, message: str):
+        self.exit(2, f"robctl: error: {message} (see {self.prog} --help)\n")
 
 
 def _parse_sets(items: list[str] | None) -> dict[str, str]:
@@ -125,7 +135,7 @@ def _cmd_diagrams(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = CommandLineParser(prog="robctl", description="drake_robctl: classic robot-control "
+    parser = _Parser(prog="robctl", description="drake_robctl: classic robot-control "
                                      "schemes as Drake diagrams")
     parser.add_argument("--debug", action="store_true",
                         help="show the traceback of an error (after the one-line message)")

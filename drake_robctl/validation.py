@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 import numbers
 from collections.abc import Iterable
@@ -11,7 +10,7 @@ import numpy as np
 
 __all__ = ["as_gain_matrix", "as_vector", "as_rotation_matrix", "as_transform_matrix",
            "check_positive", "check_finite", "check_in_range", "as_float_array",
-           "check_whole", "parse_assignments", "CommandLineParser"]
+           "check_whole", "parse_assignments"]
 
 
 def as_float_array(name: str, value) -> np.ndarray:
@@ -205,12 +204,3 @@ def as_transform_matrix(name: str, T, *, allow_none: bool = False) -> np.ndarray
     as_rotation_matrix(f"{name}[:3, :3]", arr[:3, :3])
     return arr
 
-
-class CommandLineParser(argparse.ArgumentParser):
-    """``argparse.ArgumentParser`` whose errors (a missing argument, an unknown option, a value
-    of the wrong type) are one line on stderr, ``robctl: error: ...`` with exit code 2, like
-    every other input error of ``robctl``, instead of the usage text and a second line.
-    Subcommand parsers made by ``add_subparsers`` are of the same class."""
-
-    def error(self, message: str):
-        self.exit(2, f"robctl: error: {message} (see {self.prog} --help)\n")

@@ -278,11 +278,11 @@ def test_cli_rejects_values_above_the_bounds_at_once(exp_id, setting, needle, tm
 # ---------------------------------------------------------------------------- 7. smaller ones
 
 @pytest.mark.parametrize("argv, needle", [
-    (["sweep", "robust-link2", "--workers", "abc"], "--workers must be an integer >= 1, got 'abc'"),
-    (["sweep", "robust-link2", "--samples", "2.5"], "--samples must be an integer >= 0, got '2.5'"),
-    (["sweep", "robust-link2", "--seed", "-1"], "--seed must be an integer >= 0, got '-1'"),
+    (["sweep", "robust-link2", "--workers", "abc"], "argument --workers: must be an integer >= 1, got 'abc'"),
+    (["sweep", "robust-link2", "--samples", "2.5"], "argument --samples: must be an integer >= 0, got '2.5'"),
+    (["sweep", "robust-link2", "--seed", "-1"], "argument --seed: must be an integer >= 0, got '-1'"),
     (["sweep", "robust-link2", "--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "-2"],
-     "--scheduler-timeout must be > 0, got '-2'"),
+     "argument --scheduler-timeout: must be > 0, got '-2'"),
     (["report", "--workers", "0"], "--workers must be an integer >= 1, got '0'"),
     (["run"], "the following arguments are required: id (see robctl run --help)"),
     (["run", "ch1-line-q5-0", "--bogus"], "unrecognized arguments: --bogus"),

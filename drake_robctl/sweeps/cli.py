@@ -24,6 +24,27 @@ from .cluster import check_workers
 __all__ = ["add_sweep_command", "add_sweep_arguments"]
 
 
+def _typed(option: str, check):
+    """An argparse ``type`` for ``option`` from ``check(option, text)``: its ``ValueError``
+    (the range and the value) becomes argparse's error for the option, which names it."""
+    def parse(text: str):
+        try:
+            return check(option, text)
+        except ValueError as err:
+            raise argparse.ArgumentTypeError(str(err).removeprefix(f"{option} ")) from None
+    parse.__name__ = option
+    return parse
+
+
+def _count(option: str):
+    """The argparse ``type`` of a whole-number option >= 0."""
+    return _typed(option, lambda name, text: check_whole(name, text, 0))
+
+
+def _workers(name: str, text: str) -> int:
+    return check_workers(text, name)
+
+
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the options of ``robctl sweep`` to ``parser`` and set its ``func``."""
     parser.add_argument("id", nargs="?", help="experiment id (robctl list) or study id (--list)")
@@ -33,18 +54,20 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--sample", action="append", metavar="KEY=DIST",
                         help="random parameter: uniform:a:b, loguniform:a:b, normal:mean:std, "
                              "truncnormal:mean:std:low:high")
-    parser.add_argument("--samples", default=None, metavar="N",
+    parser.add_argument("--samples", type=_count("--samples"), default=None, metavar="N",
                         help="number of random samples (each combined with every grid point)")
-    parser.add_argument("--seed", default=None, help="seed of the samples (default 0)")
+    parser.add_argument("--seed", type=_count("--seed"), default=None,
+                        help="seed of the samples (default 0)")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="fixed parameter value of every run")
     parser.add_argument("--out", default=None, help="output folder (default: sweeps/ID)")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", default=None, metavar="N",
+    where.add_argument("--workers", type=_typed("--workers", _workers), default=None, metavar="N",
                        help="worker processes of the local Dask cluster (default: cores)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="use an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
-    parser.add_argument("--scheduler-timeout", default=None, metavar="S",
+    parser.add_argument("--scheduler-timeout", type=_typed("--scheduler-timeout", check_positive),
+                        default=None, metavar="S",
                         help="seconds to wait for --scheduler before giving up (default 10)")
     parser.add_argument("--import", dest="imports", action="append", default=[],
                         metavar="MODULE", help="module to import (here and in the workers) "
@@ -85,21 +108,16 @@ def _cmd_sweep(args) -> int:
     if not args.id:
         raise ValueError("sweep needs an experiment or study id (robctl list, robctl sweep --list)")
 
-    # checked here, not by argparse types: one line naming the option and its range
-    n_samples = None if args.samples is None else check_whole("--samples", args.samples, 0)
-    seed = None if args.seed is None else check_whole("--seed", args.seed, 0)
-    workers = check_workers(args.workers, "--workers")
-    timeout = (DEFAULT_SCHEDULER_TIMEOUT if args.scheduler_timeout is None
-               else check_positive("--scheduler-timeout", args.scheduler_timeout))
     metrics = [m.strip() for m in args.metrics.split(",") if m.strip()] if args.metrics else None
     df = run_sweep(args.id, grid=parse_assignments(args.grid, "--grid"),
-                   samples=parse_assignments(args.sample, "--sample"), n_samples=n_samples,
-                   seed=seed, overrides=parse_assignments(args.set, "--set"), out=args.out,
-                   workers=workers, scheduler=args.scheduler,
+                   samples=parse_assignments(args.sample, "--sample"), n_samples=args.samples,
+                   seed=args.seed, overrides=parse_assignments(args.set, "--set"), out=args.out,
+                   workers=args.workers, scheduler=args.scheduler,
                    progress=not args.no_progress, imports=args.imports,
                    retry_failed=args.retry_failed, plots=not args.no_plots, metrics=metrics,
                    group=args.group,
-                   timeout=timeout)
+                   timeout=(args.scheduler_timeout if args.scheduler_timeout is not None
+                            else DEFAULT_SCHEDULER_TIMEOUT))
     a = df.attrs
     print(f"sweep {args.id}: {a['total']} rows, {a['runs']} runs (ran {a['ran']}, "
           f"skipped {a['skipped']}, lost {a['lost']}); {a['failed']} failed rows; "
