@@ -102,7 +102,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.multibody.tree import MultibodyForces
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.controllers import InverseDynamics, JointStiffnessController
 from pydrake.systems.controllers import InverseDynamicsController as DrakeInverseDynamicsController
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
@@ -131,7 +131,7 @@ from drake_robctl.schemes.puma_disturbance_observer import (
     PD_ZETA,
     start_inertia_estimate,
 )
-from drake_robctl.simulation import SimulationSettings
+from drake_robctl.simulation import SimulationSettings, simulator_config
 
 Q_INIT = np.array([0.0, 0.1, 0.0, 0.0, 0.1, 0.0])
 Q_FINAL = np.array([0.2, 0.3, 0.1, 0.4, 0.25, 0.35])
@@ -462,12 +462,7 @@ class Run:
 def time_run(system, duration: float) -> Run:
     """Simulate ``duration`` s from q_init at rest with the report's simulator settings."""
     simulator = Simulator(system.diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme=SETTINGS.integrator,
-                                         max_step_size=SETTINGS.max_step,
-                                         accuracy=SETTINGS.accuracy,
-                                         use_error_control=True,
-                                         target_realtime_rate=0.0,
-                                         publish_every_time_step=False), simulator)
+    ApplySimulatorConfig(simulator_config(SETTINGS), simulator)
     context = simulator.get_mutable_context()
     plant = system.plant
     x0 = getattr(system, "x0", None)

@@ -95,11 +95,11 @@ import os
 import platform
 import statistics
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.multibody.tree import MultibodyForces
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.controllers import (
     InverseDynamicsController as DrakeInverseDynamicsController,
 )
@@ -111,7 +111,7 @@ from drake_robctl.plants.puma560 import (
     perturbed_links,
 )
 from drake_robctl.schemes.joint_space import inverse_dynamics_loop, joint_control_loop
-from drake_robctl.simulation import SimulationSettings
+from drake_robctl.simulation import SimulationSettings, simulator_config
 
 Q_INIT = np.array([0.0, 0.1, 0.0, 0.0, 0.1, 0.0])
 Q_FINAL = np.array([0.2, 0.3, 0.1, 0.4, 0.25, 0.35])
@@ -204,11 +204,9 @@ class DrakeVariant:
             integrator: str = SETTINGS.integrator, accuracy: float | None = None) -> Run:
         duration = self.duration if duration is None else duration
         simulator = Simulator(self.scheme.diagram, self.scheme.create_context())
-        ApplySimulatorConfig(SimulatorConfig(
-            integration_scheme=integrator, max_step_size=regime.step_cap(duration),
-            accuracy=regime.drake_accuracy if accuracy is None else accuracy,
-            use_error_control=True, target_realtime_rate=0.0,
-            publish_every_time_step=False), simulator)
+        ApplySimulatorConfig(simulator_config(replace(
+            SETTINGS, integrator=integrator, max_step=regime.step_cap(duration),
+            accuracy=regime.drake_accuracy if accuracy is None else accuracy)), simulator)
         simulator.Initialize()
         gc.collect()
         wall0, cpu0 = time.perf_counter(), time.thread_time()

@@ -44,7 +44,7 @@ import sys
 import time
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, ZeroOrderHold
 
@@ -54,7 +54,7 @@ from drake_robctl.planners.puma_report_paths import chapter3_trajectory
 from drake_robctl.plants.puma560 import link2_perturbation, make_puma560_plant
 from drake_robctl.schemes.controller_insides import inverse_dynamics_controller_blocks
 from drake_robctl.schemes.joint_space import joint_control_loop, sliding_mode_loop
-from drake_robctl.simulation import SimulationSettings
+from drake_robctl.simulation import SimulationSettings, simulator_config
 from drake_robctl.sweeps.robustness_studies import ROBUST_LINK2
 
 VARIANTS = ("leaf", "blocks", "cpp_inverse_dynamics", "plant_alone")
@@ -99,11 +99,7 @@ def run_once(variant: str, duration: float, period: float) -> dict:
     diagram, context = build(variant, period)
     settings = SimulationSettings()
     simulator = Simulator(diagram, context)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme=settings.integrator,
-                                         max_step_size=settings.max_step,
-                                         accuracy=settings.accuracy, use_error_control=True,
-                                         target_realtime_rate=0.0,
-                                         publish_every_time_step=False), simulator)
+    ApplySimulatorConfig(simulator_config(settings), simulator)
     simulator.Initialize()
     gc.collect()
     wall, cpu = time.perf_counter(), time.process_time()

@@ -31,6 +31,7 @@ __all__ = [
     "PROGRESS_AFTER_ENV",
     "SimulationDivergedError",
     "SimulationSettings",
+    "simulator_config",
     "simulate",
     "simulation_progress",
 ]
@@ -81,6 +82,17 @@ class SimulationSettings:
     chunks: int = 200
     wall_timeout: float | None = None
 
+
+
+def simulator_config(settings: SimulationSettings) -> SimulatorConfig:
+    """Drake's ``SimulatorConfig`` for ``settings``: its integrator, accuracy and largest step,
+    error control unless the scheme is a fixed-step Euler, no real-time pacing and no publish
+    at every step (what :func:`simulate` and the benchmarks run with)."""
+    return SimulatorConfig(integration_scheme=settings.integrator,
+                           max_step_size=settings.max_step, accuracy=settings.accuracy,
+                           use_error_control=settings.integrator not in (
+                               "explicit_euler", "semi_explicit_euler"),
+                           target_realtime_rate=0.0, publish_every_time_step=False)
 
 
 #: Environment variable: wall seconds before a simulation shows its progress bar (default 3).
@@ -215,13 +227,7 @@ def simulate(diagram: Diagram, duration: float, *, context: Context | None = Non
     """
     check_positive("duration", duration)
     simulator = Simulator(diagram, context) if context is not None else Simulator(diagram)
-    ApplySimulatorConfig(SimulatorConfig(integration_scheme=settings.integrator,
-                                         max_step_size=settings.max_step,
-                                         accuracy=settings.accuracy,
-                                         use_error_control=settings.integrator not in (
-                                             "explicit_euler", "semi_explicit_euler"),
-                                         target_realtime_rate=0.0,
-                                         publish_every_time_step=False), simulator)
+    ApplySimulatorConfig(simulator_config(settings), simulator)
     root = simulator.get_mutable_context()
     t0 = root.get_time()
     start = _time.monotonic()
