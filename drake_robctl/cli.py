@@ -136,7 +136,7 @@ def _cmd_diagrams(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="robctl", description="drake_robctl: classic robot-control "
-                                     "schemes as Drake diagrams")
+                     "schemes as Drake diagrams")
     parser.add_argument("--debug", action="store_true",
                         help="show the traceback of an error (after the one-line message)")
     sub = parser.add_subparsers(dest="command", required=True)

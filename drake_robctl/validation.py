@@ -203,4 +203,3 @@ def as_transform_matrix(name: str, T, *, allow_none: bool = False) -> np.ndarray
         raise ValueError(f"{name} must have last row [0, 0, 0, 1], got {arr[3]}")
     as_rotation_matrix(f"{name}[:3, :3]", arr[:3, :3])
     return arr
-
